@@ -1,0 +1,111 @@
+# gaitpredict — top-level build.
+#
+#   make            build the core library, CLI and (when present) the daemon
+#   make test       every test: unit tests normally and under ASan+UBSan,
+#                   the layering check, and the daemon tests
+#   make validate   regenerate docs/validation.md against measured data
+#   make bench      print speed and allocation figures (not a test)
+#   make valgrind   run the unit tests under valgrind memcheck
+#   make run        start the daemon on its embedded defaults
+#
+# Layers (each depends only on those below it):
+#   core/  numerical library, libc + libm only      -> libgpcore.a
+#   api/   JSON <-> structs, validation, OpenAPI    -> libgpapi.a
+#   db/    SQLite cache and migrations              -> libgpdb.a
+#   server/ the libmicrohttpd daemon                -> gaitpredictd
+# Each layer adds its rules in its own module.mk.
+
+BUILD   ?= build
+CC      ?= cc
+SAN     ?=
+OPT     ?= -O2
+
+WARN := -Wall -Wextra -Werror -Wshadow -Wconversion -Wsign-conversion \
+        -Wmissing-prototypes -Wstrict-prototypes -Wold-style-definition \
+        -Wpointer-arith -Wcast-qual -Wformat=2 -Wundef -Wvla \
+        -Wwrite-strings -Wdouble-promotion -Wnull-dereference
+CFLAGS  ?= $(OPT) -g
+ALL_CFLAGS = -std=c11 -D_POSIX_C_SOURCE=200809L $(WARN) $(CFLAGS) -Iinclude -MMD -MP
+LDLIBS_CORE := -lm
+
+ifeq ($(SAN),1)
+  ALL_CFLAGS += -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+  LDFLAGS    += -fsanitize=address,undefined
+endif
+
+.PHONY: all test unit-test validate bench valgrind run clean check-layers deps
+all:
+
+# ---- core ----------------------------------------------------------------
+CORE_SRC := $(sort $(wildcard core/*/*.c))
+CORE_OBJ := $(CORE_SRC:%.c=$(BUILD)/%.o)
+CORE_LIB := $(BUILD)/lib/libgpcore.a
+
+$(BUILD)/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(CORE_LIB): $(CORE_OBJ)
+	@mkdir -p $(dir $@)
+	$(AR) rcs $@ $^
+
+all: $(CORE_LIB)
+
+# ---- layers above the core (each optional until it exists) ---------------
+-include api/module.mk
+-include db/module.mk
+-include server/module.mk
+
+# ---- unit tests (cmocka) -------------------------------------------------
+UNIT_SRC := $(sort $(wildcard tests/unit/test_*.c))
+UNIT_BIN := $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
+UNIT_EXTRA_OBJ := $(BUILD)/tests/unit/testutil.o
+
+$(BUILD)/tests/test_%: $(BUILD)/tests/unit/test_%.o $(UNIT_EXTRA_OBJ) $(CORE_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ -o $@ -lcmocka $(LDLIBS_CORE)
+
+unit-test: $(UNIT_BIN)
+	@tests/run_tests.sh $(UNIT_BIN)
+
+# ---- validation against measured data ------------------------------------
+SHARED ?= ../shared
+VALIDATE_BIN := $(BUILD)/tests/validate
+$(VALIDATE_BIN): $(BUILD)/tests/validation/validate.o $(BUILD)/tests/validation/csv.o $(BUILD)/tests/validation/svg.o $(CORE_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ -o $@ $(LDLIBS_CORE)
+
+validate: $(VALIDATE_BIN)
+	$(VALIDATE_BIN) --data $(SHARED)/data/fukuchi2018_wbds --out docs
+
+# ---- benchmark -----------------------------------------------------------
+BENCH_BIN := $(BUILD)/tests/bench_core
+$(BENCH_BIN): $(BUILD)/tests/bench/bench_core.o $(CORE_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ -o $@ $(LDLIBS_CORE)
+
+bench: $(BENCH_BIN) $(BENCH_EXTRA)
+	$(BENCH_BIN)
+	@for b in $(BENCH_EXTRA_RUN); do $$b || exit 1; done
+
+# ---- checks --------------------------------------------------------------
+check-layers:
+	@tests/check_layers.sh
+
+valgrind: $(UNIT_BIN)
+	@VALGRIND=1 tests/run_tests.sh $(UNIT_BIN)
+
+# `make test`: everything, once normally, once under ASan+UBSan (core unit
+# tests), and the tests of every layer that registers TEST_TARGETS.
+test: check-layers all
+	@$(MAKE) --no-print-directory unit-test $(TEST_TARGETS) 2>&1 | tee $(BUILD)/test-normal.log
+	@$(MAKE) --no-print-directory BUILD=$(BUILD)/san SAN=1 OPT=-O1 unit-test $(SAN_TEST_TARGETS) 2>&1 | tee $(BUILD)/test-san.log
+	@tests/summarize.sh $(BUILD)/test-normal.log $(BUILD)/test-san.log
+
+deps:
+	deploy/install-deps
+
+clean:
+	rm -rf $(BUILD)
+
+-include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

@@ -1,0 +1,116 @@
+/**
+ * @file gp_body.h
+ * @brief The planar (sagittal) rigid-body layer every model stands on.
+ *
+ * Frame: x forward (walking direction), y up, z out of the sagittal plane
+ * (right-handed); angles and moments are positive counter-clockwise about z.
+ * SI units throughout: m, kg, s, rad, N, N*m.
+ *
+ * A segment's angle theta is measured from the downward vertical, counter-
+ * clockwise positive, so its unit vector from proximal to distal end is
+ * e(theta) = (sin theta, -cos theta). A thigh at theta > 0 points forward.
+ *
+ * Pure functions of their arguments: no globals, no allocation, thread-safe.
+ */
+#ifndef GP_BODY_H
+#define GP_BODY_H
+
+#include <stddef.h>
+
+#include "gp_error.h"
+
+/** Standard gravity [m/s^2] (CGPM 1901). */
+#define GP_GRAVITY_M_S2 9.80665
+
+typedef struct gp_vec2 {
+    double x, y;
+} gp_vec2;
+
+/** Inertial and geometric parameters of one segment. */
+typedef struct gp_segment {
+    double mass_kg;
+    double length_m;       /**< proximal to distal joint (or contact) */
+    double com_m;          /**< centre of mass, distance from the proximal end */
+    double inertia_kg_m2;  /**< moment of inertia about the centre of mass */
+} gp_segment;
+
+/** Segments of Winter (2009), Table 4.1. */
+typedef enum gp_winter_segment {
+    GP_WINTER_THIGH = 0,     /**< greater trochanter to femoral condyles */
+    GP_WINTER_LEG,           /**< femoral condyles to medial malleolus */
+    GP_WINTER_FOOT,          /**< lateral malleolus to head metatarsal II */
+    GP_WINTER_FOOT_AND_LEG,  /**< femoral condyles to medial malleolus */
+    GP_WINTER_TOTAL_LEG,     /**< greater trochanter to medial malleolus */
+    GP_WINTER_HAT,           /**< head, arms and trunk */
+    GP_WINTER_SEGMENT_COUNT
+} gp_winter_segment;
+
+/** One row of Winter (2009) Table 4.1 (fractions of body mass / length). */
+typedef struct gp_winter_row {
+    const char *name;
+    double mass_fraction;     /**< segment mass / body mass */
+    double com_proximal;      /**< COM distance from proximal end / length */
+    double gyration_com;      /**< radius of gyration about COM / length */
+} gp_winter_row;
+
+/** The table row for a segment, or NULL for an out-of-range id. */
+const gp_winter_row *gp_winter_table(gp_winter_segment id);
+
+/**
+ * A segment of the given length whose mass, COM and inertia follow Winter
+ * Table 4.1 for that body mass. Writes *out only on success
+ * (GP_EINVAL for a bad id or NULL, GP_ERANGE for a non-positive mass/length).
+ */
+gp_status gp_segment_winter(gp_winter_segment id, double body_mass_kg,
+                            double length_m, gp_segment *out);
+
+/** Angle, angular velocity and acceleration of a segment (absolute). */
+typedef struct gp_angle {
+    double theta_rad, omega_rad_s, alpha_rad_s2;
+} gp_angle;
+
+/** Position, velocity and acceleration of a point. */
+typedef struct gp_point {
+    gp_vec2 pos_m, vel_m_s, acc_m_s2;
+} gp_point;
+
+/** Unit vector e(theta) = (sin theta, -cos theta), proximal to distal. */
+gp_vec2 gp_segment_axis(double theta_rad);
+
+/**
+ * Kinematics of the point a distance d_m from the proximal end along a
+ * segment whose proximal end moves as `proximal` and whose orientation is
+ * `angle`. Exact analytic derivatives:
+ *   p = p0 + d e,  v = v0 + d e' w,  a = a0 + d (e' alpha - e w^2),
+ * with e' = de/dtheta = (cos theta, sin theta).
+ */
+gp_point gp_point_on_segment(const gp_point *proximal, const gp_angle *angle,
+                             double d_m);
+
+/** z component of the planar cross product a x b. */
+double gp_cross(gp_vec2 a, gp_vec2 b);
+
+/**
+ * The load one body exerts on another at a joint: force and a free moment,
+ * applied at `at_m`.
+ */
+typedef struct gp_load {
+    gp_vec2 force_N;
+    double moment_Nm;
+    gp_vec2 at_m;
+} gp_load;
+
+/**
+ * Newton-Euler for one segment (one step of the distal-to-proximal
+ * recursion). Given the segment, its proximal-end kinematics and angle, and
+ * the load applied ON the segment at its distal end (`distal`, whose at_m is
+ * the point of application), returns the load applied ON the segment by the
+ * proximal body at the proximal joint, from
+ *   F_p + F_d + m g = m a_c,
+ *   M_p + M_d + (r_p - r_c) x F_p + (r_d - r_c) x F_d = I alpha.
+ * Gravity is (0, -GP_GRAVITY_M_S2).
+ */
+gp_load gp_newton_euler(const gp_segment *seg, const gp_point *proximal,
+                        const gp_angle *angle, const gp_load *distal);
+
+#endif /* GP_BODY_H */

@@ -1,0 +1,37 @@
+/**
+ * @file gp_error.h
+ * @brief Status codes shared by every layer of gaitpredict, and their messages.
+ *
+ * A function that can fail returns a gp_status and writes its results only
+ * when it returns GP_OK.
+ */
+#ifndef GP_ERROR_H
+#define GP_ERROR_H
+
+typedef enum gp_status {
+    GP_OK = 0,
+    GP_EINVAL,     /**< invalid argument (NULL pointer, programmer error) */
+    GP_ENOTFINITE, /**< an input is NaN or infinite */
+    GP_ERANGE,     /**< an input lies outside its accepted range */
+    GP_ESIZE,      /**< a buffer or sample count is too small or too large */
+    GP_EVARIANT,   /**< an unknown model variant name */
+    GP_ENUMERIC    /**< a numerical failure inside a computation */
+} gp_status;
+
+/** Static, human-readable text for a status; never NULL. Thread-safe. */
+const char *gp_strerror(gp_status status);
+
+/**
+ * Which input field was rejected, its unit and accepted range. Filled by a
+ * validating function on failure; the caller owns the struct. Strings point
+ * to static storage.
+ */
+typedef struct gp_field_error {
+    const char *field; /**< canonical field name, e.g. "leg_length" */
+    const char *unit;  /**< SI unit of the canonical field, e.g. "m" */
+    double min;        /**< smallest accepted value (inclusive) */
+    double max;        /**< largest accepted value (inclusive) */
+    double value;      /**< the rejected value */
+} gp_field_error;
+
+#endif /* GP_ERROR_H */

@@ -1,0 +1,26 @@
+/**
+ * @file gp_units.h
+ * @brief The one place where clinical units meet SI.
+ *
+ * Every conversion between what clinicians write (cm, steps/min, deg,
+ * N*m/kg, %BW) and the SI the core computes in lives here.
+ */
+#ifndef GP_UNITS_H
+#define GP_UNITS_H
+
+/** 1 stride = 2 steps; strides/s = steps/min / 120. */
+double gp_steps_per_min_to_strides_per_s(double steps_per_min);
+double gp_strides_per_s_to_steps_per_min(double strides_per_s);
+double gp_cm_to_m(double cm);
+double gp_in_to_m(double in);
+double gp_lb_to_kg(double lb);
+double gp_rad_to_deg(double rad);
+double gp_deg_to_rad(double deg);
+/** N*m -> N*m/kg of body mass. */
+double gp_moment_per_kg(double moment_Nm, double body_mass_kg);
+/** N -> fraction of body weight (m g); multiply by 100 for %BW. */
+double gp_force_to_bw(double force_N, double body_mass_kg);
+/** N -> percent of body weight. */
+double gp_force_to_percent_bw(double force_N, double body_mass_kg);
+
+#endif /* GP_UNITS_H */

@@ -1,0 +1,215 @@
+/**
+ * @file gp_zhao.h
+ * @brief The Zhao et al. (2026) gait predictor: leg length, body mass and
+ *        cadence in; sagittal joint angles, joint moments and ground
+ *        reaction forces over one gait cycle out.
+ *
+ * Zhao H, Wei G, Xie J, et al. A predictive model of joint dynamics and
+ * ground reaction force using only leg length, body mass, and walking
+ * cadence. PLoS One 2026;21(1):e0338041. Derivation: docs/model.md.
+ *
+ * Units: SI inside and in every field of this header (m, kg, s, rad, N,
+ * N*m, strides/s). Clinical units are derived in gp_units.h.
+ *
+ * Sign conventions of the outputs (the clinical ones, so predictions lay
+ * over lab data without flips): joint angles flexion positive (the hip
+ * angle is the thigh's angle from the vertical: the model's pelvis is
+ * upright); internal (net muscle) joint moments with hip extensor, knee
+ * extensor and ankle plantarflexor positive; GRF vertical positive up,
+ * anterior-posterior positive forward (propulsive).
+ *
+ * The gait cycle starts at left heel strike. Memory: the caller owns every
+ * buffer; gp_zhao_predict allocates nothing and is thread-safe.
+ */
+#ifndef GP_ZHAO_H
+#define GP_ZHAO_H
+
+#include <stddef.h>
+
+#include "gp_error.h"
+
+/** Version of the model's numerics; part of every cache key. */
+#define GP_ZHAO_MODEL_NAME "zhao2026"
+#define GP_ZHAO_MODEL_VERSION "1.0.0"
+
+/** Model variants (docs/model.md, "Variants"). */
+typedef enum gp_zhao_variant {
+    /** Default: GRF of each foot along its contact-to-hip line (inverted
+     *  pendulum), load moved continuously between the feet. */
+    GP_ZHAO_PENDULUM = 0,
+    /** The printed paper as closely as physics allows. */
+    GP_ZHAO_LITERAL = 1,
+    GP_ZHAO_VARIANT_COUNT
+} gp_zhao_variant;
+
+/** Name of a variant ("pendulum", "literal"), or NULL if out of range. */
+const char *gp_zhao_variant_name(gp_zhao_variant v);
+/** Variant from its name; writes *out only on success (else GP_EVARIANT). */
+gp_status gp_zhao_variant_from_name(const char *name, gp_zhao_variant *out);
+
+/** The three inputs, canonical SI. */
+typedef struct gp_zhao_input {
+    double leg_length_m;          /**< ASIS to medial malleolus */
+    double body_mass_kg;
+    double cadence_strides_per_s; /**< strides (same-foot contacts) per second */
+} gp_zhao_input;
+
+typedef struct gp_zhao_options {
+    size_t samples;                  /**< points over 0..100 % inclusive */
+    double double_support_fraction;  /**< each double-support phase / cycle */
+    gp_zhao_variant variant;
+} gp_zhao_options;
+
+/** Defaults: 101 samples, 0.12 double support (the paper), pendulum. */
+gp_zhao_options gp_zhao_options_default(void);
+
+/** Accepted ranges (inclusive); docs/model.md justifies them. */
+#define GP_ZHAO_LEG_LENGTH_MIN_M 0.60
+#define GP_ZHAO_LEG_LENGTH_MAX_M 1.20
+#define GP_ZHAO_BODY_MASS_MIN_KG 30.0
+#define GP_ZHAO_BODY_MASS_MAX_KG 250.0
+#define GP_ZHAO_CADENCE_MIN_STRIDES_PER_S 0.50
+#define GP_ZHAO_CADENCE_MAX_STRIDES_PER_S 1.50
+#define GP_ZHAO_SAMPLES_MIN 3
+#define GP_ZHAO_SAMPLES_MAX 100001
+#define GP_ZHAO_DOUBLE_SUPPORT_MIN 0.04
+#define GP_ZHAO_DOUBLE_SUPPORT_MAX 0.20
+
+/**
+ * Check inputs and options. On failure fills *err (if non-NULL) with the
+ * canonical field name, SI unit, accepted range and rejected value.
+ */
+gp_status gp_zhao_validate(const gp_zhao_input *in, const gp_zhao_options *opt,
+                           gp_field_error *err);
+
+/** Phase of the gait cycle at a sample. */
+typedef enum gp_gait_phase {
+    GP_PHASE_DOUBLE_SUPPORT_LEFT_LEADING = 0, /**< 0 .. d */
+    GP_PHASE_SINGLE_SUPPORT_LEFT = 1,         /**< d .. 0.5 */
+    GP_PHASE_DOUBLE_SUPPORT_RIGHT_LEADING = 2,/**< 0.5 .. 0.5 + d */
+    GP_PHASE_SINGLE_SUPPORT_RIGHT = 3         /**< 0.5 + d .. 1 */
+} gp_gait_phase;
+
+/** Name of a phase ("double_support_left_leading", ...), or NULL. */
+const char *gp_gait_phase_name(gp_gait_phase p);
+
+/** Gait events as fractions of the cycle (0..1). */
+typedef struct gp_gait_events {
+    double left_heel_strike;   /**< always 0 */
+    double right_toe_off;      /**< d */
+    double right_heel_strike;  /**< 0.5 */
+    double left_toe_off;       /**< 0.5 + d */
+} gp_gait_events;
+
+/** Series of one side; each points at `samples` doubles. */
+typedef struct gp_zhao_side {
+    double *hip_flexion_rad;
+    double *knee_flexion_rad;
+    double *hip_extensor_moment_Nm;
+    double *knee_extensor_moment_Nm;
+    double *ankle_plantarflexor_moment_Nm;
+    double *grf_vertical_N;
+    double *grf_anterior_N;
+} gp_zhao_side;
+
+/** Number of gp_zhao_side series. */
+#define GP_ZHAO_SIDE_SERIES 7
+
+/**
+ * A prediction. Bind it to caller storage with gp_zhao_result_bind; the
+ * series then point into that storage (no ownership is taken).
+ */
+typedef struct gp_zhao_result {
+    size_t samples;
+    double *cycle_fraction;        /**< 0 .. 1 */
+    double *time_s;                /**< from left heel strike */
+    unsigned char *phase;          /**< gp_gait_phase per sample */
+    gp_zhao_side left, right;
+    double *grf_total_vertical_N;
+    double *grf_total_anterior_N;
+    gp_gait_events events;
+    double cycle_period_s;
+    double mean_grf_vertical_N;    /**< over samples 0 .. n-2 (one period) */
+    double mean_grf_anterior_N;
+} gp_zhao_result;
+
+/** Bytes of storage a result of n samples needs (doubles, then phases). */
+size_t gp_zhao_result_bytes(size_t samples);
+
+/**
+ * Point the result's series into `storage` (at least
+ * gp_zhao_result_bytes(samples) bytes, aligned for double). The caller keeps
+ * ownership of storage. GP_EINVAL for NULL, GP_ESIZE if bytes is too small.
+ */
+gp_status gp_zhao_result_bind(gp_zhao_result *res, void *storage, size_t bytes,
+                              size_t samples);
+
+/**
+ * Predict one gait cycle. `res` must be bound for opt->samples samples.
+ * Validates first; on any failure nothing in *res is written and *err (if
+ * non-NULL) names the field. Allocates nothing; thread-safe.
+ */
+gp_status gp_zhao_predict(const gp_zhao_input *in, const gp_zhao_options *opt,
+                          gp_zhao_result *res, gp_field_error *err);
+
+/* ---- Lower-level access, for tests and for models built on this one ---- */
+
+/** Segment parameters the model derives from the inputs (docs/model.md). */
+typedef struct gp_zhao_body {
+    double height_m;        /**< stature implied by the leg length */
+    double rod_length_m;    /**< hip joint to floor, knee straight */
+    double hat_mass_kg;     /**< head-arms-trunk, a point mass at the hip */
+    double thigh_length_m;
+    double thigh_mass_kg, thigh_com_m, thigh_inertia_kg_m2;
+    double shank_length_m;  /**< knee to floor (leg plus ankle height) */
+    double shank_mass_kg, shank_com_m, shank_inertia_kg_m2; /**< leg + foot */
+} gp_zhao_body;
+
+/** Body of a subject; writes *out only on success. */
+gp_status gp_zhao_body_from_input(const gp_zhao_input *in, gp_zhao_body *out);
+
+/** Angle and its first two time derivatives [rad, rad/s, rad/s^2]. */
+typedef struct gp_zhao_angle {
+    double value, rate, accel;
+} gp_zhao_angle;
+
+/**
+ * The empirical joint-angle model (paper eq. 1-2, Table 1) at time t_s for
+ * one side (0 = left, 1 = right): hip and knee flexion with exact analytic
+ * derivatives. Writes only on success.
+ */
+gp_status gp_zhao_joint_angles(const gp_zhao_input *in, int side, double t_s,
+                               gp_zhao_angle *hip, gp_zhao_angle *knee);
+
+/** The state of the whole model at one instant (what dynamics consumes). */
+typedef struct gp_zhao_state {
+    gp_zhao_angle hip[2], knee[2];  /**< joint angles per side (0 left) */
+    int stance[2];                  /**< 1 if that foot is on the ground */
+    double load_share[2];           /**< fraction of vertical load per foot */
+    int leading;                    /**< in double support, the leading side */
+    double hip_pos_m[2], hip_vel_m_s[2], hip_acc_m_s2[2]; /**< x, y */
+} gp_zhao_state;
+
+/** One instant's outputs, SI, clinical signs, index 0 left, 1 right. */
+typedef struct gp_zhao_sample {
+    double hip_extensor_Nm[2], knee_extensor_Nm[2], ankle_plantarflexor_Nm[2];
+    double grf_vertical_N[2], grf_anterior_N[2];
+    /** Whole-body Newton: sum over bodies of m (a + g), x and y [N]. */
+    double newton_x_N, newton_y_N;
+    /** COM acceleration of each body used: hat, L thigh, L shank, R thigh,
+     *  R shank; x then y [m/s^2]. */
+    double body_acc_m_s2[5][2];
+} gp_zhao_sample;
+
+/** The model's state at time t_s of the cycle. Writes only on success. */
+gp_status gp_zhao_state_at(const gp_zhao_input *in, const gp_zhao_options *opt,
+                           double t_s, gp_zhao_state *out);
+
+/**
+ * Dynamics of one state: GRF per foot and joint moments. For tests (a state
+ * may be built by hand, e.g. standing still). Writes only on success.
+ */
+gp_status gp_zhao_dynamics(const gp_zhao_body *body, gp_zhao_variant variant,
+                           const gp_zhao_state *st, gp_zhao_sample *out);
+
+#endif /* GP_ZHAO_H */
