@@ -22,6 +22,9 @@
 /** Standard gravity [m/s^2] (CGPM 1901). */
 #define GP_GRAVITY_M_S2 9.80665
 
+/** pi to double precision (M_PI is not ISO C). */
+#define GP_PI 3.14159265358979323846
+
 typedef struct gp_vec2 {
     double x, y;
 } gp_vec2;

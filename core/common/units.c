@@ -1,0 +1,26 @@
+/**
+ * @file units.c
+ * @brief Every clinical <-> SI conversion of the project, in one place.
+ */
+#include <math.h>
+
+#include "gp_body.h"
+#include "gp_units.h"
+
+/* A stride is two steps (one gait cycle), a minute 60 s. */
+double gp_steps_per_min_to_strides_per_s(double steps_per_min) { return steps_per_min / 120.0; }
+double gp_strides_per_s_to_steps_per_min(double strides_per_s) { return strides_per_s * 120.0; }
+double gp_cm_to_m(double cm) { return cm / 100.0; }
+double gp_in_to_m(double in) { return in * 0.0254; }       /* exact, 1959 */
+double gp_lb_to_kg(double lb) { return lb * 0.45359237; }   /* exact, 1959 */
+double gp_rad_to_deg(double rad) { return rad * (180.0 / GP_PI); }
+double gp_deg_to_rad(double deg) { return deg * (GP_PI / 180.0); }
+double gp_moment_per_kg(double moment_Nm, double body_mass_kg) { return moment_Nm / body_mass_kg; }
+double gp_force_to_bw(double force_N, double body_mass_kg)
+{
+    return force_N / (body_mass_kg * GP_GRAVITY_M_S2);
+}
+double gp_force_to_percent_bw(double force_N, double body_mass_kg)
+{
+    return 100.0 * gp_force_to_bw(force_N, body_mass_kg);
+}
