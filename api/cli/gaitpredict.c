@@ -1,0 +1,165 @@
+/**
+ * @file gaitpredict.c
+ * @brief Command-line predictions for scripts, without the daemon.
+ *
+ * Flags are turned into the API's key/value fields (--leg-length-cm ->
+ * leg_length_cm) and go through gp_api_parse_kv, gp_api_run: the same
+ * validation, messages and documents as the daemon.
+ *
+ * Exit status: 0 success, 2 bad usage or input, 1 our own failure.
+ */
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gp_api.h"
+
+static const struct flag {
+    const char *flag;  /**< without the leading "--" */
+    const char *field; /**< API field, or NULL for a CLI-only option */
+} FLAGS[] = {
+    {"leg-length-m", "leg_length_m"},
+    {"leg-length-cm", "leg_length_cm"},
+    {"body-mass-kg", "body_mass_kg"},
+    {"cadence-steps-per-min", "cadence_steps_per_min"},
+    {"cadence-strides-per-s", "cadence_strides_per_s"},
+    {"samples", "samples"},
+    {"double-support", "double_support_fraction"},
+    {"variant", "variant"},
+    {"normalisation", "normalisation"},
+    {"format", NULL},
+};
+#define NFLAGS (sizeof FLAGS / sizeof FLAGS[0])
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: gaitpredict (--leg-length-m M | --leg-length-cm CM) --body-mass-kg KG\n"
+            "                   (--cadence-steps-per-min SPM | --cadence-strides-per-s SPS)\n"
+            "                   [--samples N] [--double-support F] [--variant NAME]\n"
+            "                   [--normalisation none|body_mass] [--format json|csv]\n"
+            "\n"
+            "Predicts one gait cycle (model %s %s) and writes it to stdout, as the\n"
+            "JSON document POST /v1/predictions returns, or as CSV (a header row\n"
+            "whose names carry units, one row per sample).\n"
+            "\n"
+            "  --leg-length-m M            leg length, ASIS to medial malleolus [m], 0.6..1.2\n"
+            "  --leg-length-cm CM          the same in cm, 60..120\n"
+            "  --body-mass-kg KG           body mass [kg], 30..250\n"
+            "  --cadence-steps-per-min S   cadence [steps/min], 60..180\n"
+            "  --cadence-strides-per-s S   cadence [strides/s], 0.5..1.5\n"
+            "  --samples N                 points over the cycle, %d..%d (default 101)\n"
+            "  --double-support F          each double-support phase / cycle, 0.04..0.2\n"
+            "                              (default 0.12)\n"
+            "  --variant NAME              pendulum (default) or literal\n"
+            "  --normalisation N           none (N*m, N; default) or body_mass\n"
+            "                              (N*m/kg, percent of body weight)\n"
+            "  --format F                  json (default) or csv\n"
+            "  --help                      this text\n"
+            "  --version                   versions of the tool and the model\n"
+            "\n"
+            "Each flag sets the API field of the same name (--leg-length-cm sets\n"
+            "leg_length_cm); errors name that field, its unit and the accepted range.\n"
+            "Exit status: 0 success, 2 bad usage or input, 1 internal failure.\n",
+            GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, GP_ZHAO_SAMPLES_MIN, GP_API_SAMPLES_MAX);
+}
+
+static int fail_usage(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+static int fail_usage(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fputs("gaitpredict: ", stderr);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fputs(" (see gaitpredict --help)\n", stderr);
+    return 2;
+}
+
+/** Parse argv into kv (room for argc pairs), run, print. */
+static int run(int argc, char **argv, gp_api_kv *kv)
+{
+    size_t nkv = 0;
+    gp_api_format format = GP_API_FORMAT_JSON;
+    int format_seen = 0;
+
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            return 0;
+        }
+        if (strcmp(a, "--version") == 0) {
+            printf("gaitpredict %s (api %s, model %s %s)\n", GP_SERVICE_VERSION, GP_API_VERSION,
+                   GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION);
+            return 0;
+        }
+        if (strncmp(a, "--", 2) != 0)
+            return fail_usage("unexpected argument '%s'", a);
+        const char *name = a + 2;
+        const char *eq = strchr(name, '=');
+        size_t nlen = eq != NULL ? (size_t)(eq - name) : strlen(name);
+        const struct flag *f = NULL;
+        for (size_t k = 0; k < NFLAGS; k++)
+            if (strlen(FLAGS[k].flag) == nlen && strncmp(FLAGS[k].flag, name, nlen) == 0)
+                f = &FLAGS[k];
+        if (f == NULL)
+            return fail_usage("unknown option '%s'", a);
+        const char *value;
+        if (eq != NULL) {
+            value = eq + 1;
+        } else {
+            if (i + 1 >= argc)
+                return fail_usage("option '%s' needs a value", a);
+            value = argv[++i];
+        }
+        if (f->field == NULL) {
+            if (format_seen++)
+                return fail_usage("'%s' given more than once", a);
+            if (strcmp(value, "json") == 0)
+                format = GP_API_FORMAT_JSON;
+            else if (strcmp(value, "csv") == 0)
+                format = GP_API_FORMAT_CSV;
+            else
+                return fail_usage("--format must be json or csv (got '%s')", value);
+            continue;
+        }
+        kv[nkv].key = f->field;
+        kv[nkv].value = value;
+        nkv++;
+    }
+
+    gp_api_request req;
+    gp_api_error err;
+    memset(&err, 0, sizeof err);
+    if (gp_api_parse_kv(kv, nkv, &req, &err) != GP_OK) {
+        fprintf(stderr, "gaitpredict: %s\n", err.message);
+        return err.http_status >= 500 ? 1 : 2;
+    }
+    char *doc = NULL;
+    size_t len = 0;
+    if (gp_api_run(&req, format, &doc, &len, &err) != GP_OK) {
+        fprintf(stderr, "gaitpredict: %s\n", err.message);
+        return err.http_status >= 500 ? 1 : 2;
+    }
+    int rc = 0;
+    if (fwrite(doc, 1, len, stdout) != len || fflush(stdout) != 0) {
+        fprintf(stderr, "gaitpredict: cannot write the prediction to stdout\n");
+        rc = 1;
+    }
+    free(doc);
+    return rc;
+}
+
+int main(int argc, char **argv)
+{
+    gp_api_kv *kv = calloc((size_t)(argc > 0 ? argc : 1), sizeof *kv);
+    if (kv == NULL) {
+        fprintf(stderr, "gaitpredict: out of memory\n");
+        return 1;
+    }
+    int rc = run(argc, argv, kv);
+    free(kv);
+    return rc;
+}

@@ -1,0 +1,474 @@
+/**
+ * @file render.c
+ * @brief A validated request through the core, and the prediction out as
+ *        the JSON document (or CSV) the API and the CLI return.
+ *
+ * The documents are written by hand into a growing buffer: the layout is
+ * fixed, every name is a static ASCII string, and numbers need control of
+ * their precision (inputs round-trip with %.17g; series carry 9 significant
+ * digits, far below any measurement's resolution).
+ */
+#include <inttypes.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gp_api.h"
+#include "gp_units.h"
+
+#define SERIES_DIGITS 9
+#define CACHED_FALSE "{\"cached\":false,"
+#define CACHED_TRUE "{\"cached\":true ,"
+
+/* ---- a growing string ------------------------------------------------- */
+
+typedef struct sbuf {
+    char *p;
+    size_t len, cap;
+    int failed; /**< out of memory or a non-finite number: the doc is void */
+} sbuf;
+
+static void sb_reserve(sbuf *b, size_t extra)
+{
+    if (b->failed)
+        return;
+    if (b->len + extra + 1 <= b->cap)
+        return;
+    size_t cap = b->cap ? b->cap : 4096;
+    while (cap < b->len + extra + 1)
+        cap *= 2;
+    char *np = realloc(b->p, cap);
+    if (np == NULL) {
+        b->failed = 1;
+        return;
+    }
+    b->p = np;
+    b->cap = cap;
+}
+
+static void sb_put(sbuf *b, const char *s)
+{
+    size_t n = strlen(s);
+    sb_reserve(b, n);
+    if (b->failed)
+        return;
+    memcpy(b->p + b->len, s, n + 1);
+    b->len += n;
+}
+
+static void sb_printf(sbuf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void sb_printf(sbuf *b, const char *fmt, ...)
+{
+    if (b->p == NULL)
+        sb_reserve(b, 64);
+    for (int attempt = 0; attempt < 2 && !b->failed; attempt++) {
+        size_t room = b->cap - b->len;
+        va_list ap;
+        va_start(ap, fmt);
+        int n = vsnprintf(b->p + b->len, room, fmt, ap);
+        va_end(ap);
+        if (n < 0) {
+            b->failed = 1;
+            return;
+        }
+        if ((size_t)n < room) {
+            b->len += (size_t)n;
+            return;
+        }
+        sb_reserve(b, (size_t)n);
+    }
+}
+
+/** A number with `digits` significant digits; a non-finite one voids the doc. */
+static void sb_num(sbuf *b, double v, int digits)
+{
+    if (!isfinite(v)) {
+        b->failed = 2;
+        return;
+    }
+    sb_reserve(b, 32);
+    if (b->failed)
+        return;
+    int n = snprintf(b->p + b->len, b->cap - b->len, "%.*g", digits, v);
+    if (n > 0)
+        b->len += (size_t)n;
+}
+
+/* ---- the series ------------------------------------------------------- */
+
+enum conv { C_NONE, C_ANGLE, C_MOMENT, C_FORCE };
+
+static const struct side_def {
+    const char *base;
+    enum conv conv;
+} SIDE[GP_ZHAO_SIDE_SERIES] = {
+    {"hip_flexion", C_ANGLE},
+    {"knee_flexion", C_ANGLE},
+    {"hip_extensor_moment", C_MOMENT},
+    {"knee_extensor_moment", C_MOMENT},
+    {"ankle_plantarflexor_moment", C_MOMENT},
+    {"grf_vertical", C_FORCE},
+    {"grf_anterior", C_FORCE},
+};
+
+static const double *side_series(const gp_zhao_side *s, int i)
+{
+    switch (i) {
+    case 0: return s->hip_flexion_rad;
+    case 1: return s->knee_flexion_rad;
+    case 2: return s->hip_extensor_moment_Nm;
+    case 3: return s->knee_extensor_moment_Nm;
+    case 4: return s->ankle_plantarflexor_moment_Nm;
+    case 5: return s->grf_vertical_N;
+    default: return s->grf_anterior_N;
+    }
+}
+
+/** Unit suffix of a converted quantity (also the "units" map's value). */
+static const char *conv_suffix(enum conv c, gp_api_normalisation norm)
+{
+    switch (c) {
+    case C_ANGLE: return "deg";
+    case C_MOMENT: return norm == GP_API_NORM_BODY_MASS ? "Nm_per_kg" : "Nm";
+    case C_FORCE: return norm == GP_API_NORM_BODY_MASS ? "percent_bw" : "N";
+    default: return "";
+    }
+}
+
+static const char *conv_unit(enum conv c, gp_api_normalisation norm)
+{
+    switch (c) {
+    case C_ANGLE: return "deg";
+    case C_MOMENT: return norm == GP_API_NORM_BODY_MASS ? "N*m/kg" : "N*m";
+    case C_FORCE: return norm == GP_API_NORM_BODY_MASS ? "%BW" : "N";
+    default: return "1";
+    }
+}
+
+static double conv_apply(enum conv c, gp_api_normalisation norm, double v, double mass)
+{
+    switch (c) {
+    case C_ANGLE: return gp_rad_to_deg(v);
+    case C_MOMENT: return norm == GP_API_NORM_BODY_MASS ? gp_moment_per_kg(v, mass) : v;
+    case C_FORCE: return norm == GP_API_NORM_BODY_MASS ? gp_force_to_percent_bw(v, mass) : v;
+    default: return v;
+    }
+}
+
+static const char *phase_name(unsigned char p)
+{
+    const char *n = gp_gait_phase_name((gp_gait_phase)p);
+    return n != NULL ? n : "unknown";
+}
+
+static const char *norm_name(gp_api_normalisation n)
+{
+    return n == GP_API_NORM_BODY_MASS ? "body_mass" : "none";
+}
+
+static const char *variant_name(gp_zhao_variant v)
+{
+    const char *n = gp_zhao_variant_name(v);
+    return n != NULL ? n : "unknown";
+}
+
+static void json_array(sbuf *b, const double *v, size_t n, enum conv c,
+                       gp_api_normalisation norm, double mass)
+{
+    sb_put(b, "[");
+    for (size_t i = 0; i < n; i++) {
+        if (i)
+            sb_put(b, ",");
+        sb_num(b, conv_apply(c, norm, v[i], mass), SERIES_DIGITS);
+    }
+    sb_put(b, "]");
+}
+
+static void json_side(sbuf *b, const gp_zhao_side *s, size_t n, gp_api_normalisation norm,
+                      double mass)
+{
+    sb_put(b, "{");
+    for (int i = 0; i < GP_ZHAO_SIDE_SERIES; i++) {
+        sb_printf(b, "%s\"%s_%s\":", i ? "," : "", SIDE[i].base,
+                  conv_suffix(SIDE[i].conv, norm));
+        json_array(b, side_series(s, i), n, SIDE[i].conv, norm, mass);
+    }
+    sb_put(b, "}");
+}
+
+static void render_json(sbuf *b, const gp_api_request *req, const gp_zhao_result *r)
+{
+    const gp_api_normalisation norm = req->normalisation;
+    const double mass = req->input.body_mass_kg;
+    const char *fs = conv_suffix(C_FORCE, norm);
+    const size_t n = r->samples;
+
+    sb_put(b, CACHED_FALSE);
+    sb_printf(b, "\"api_version\":\"%s\",", GP_API_VERSION);
+    sb_printf(b, "\"model\":{\"name\":\"%s\",\"version\":\"%s\",\"variant\":\"%s\"},",
+              GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, variant_name(req->options.variant));
+    sb_put(b, "\"input\":{\"leg_length_m\":");
+    sb_num(b, req->input.leg_length_m, 17);
+    sb_put(b, ",\"body_mass_kg\":");
+    sb_num(b, req->input.body_mass_kg, 17);
+    sb_put(b, ",\"cadence_strides_per_s\":");
+    sb_num(b, req->input.cadence_strides_per_s, 17);
+    sb_printf(b, "},\"options\":{\"samples\":%zu,\"double_support_fraction\":",
+              req->options.samples);
+    sb_num(b, req->options.double_support_fraction, 17);
+    sb_printf(b, ",\"variant\":\"%s\",\"normalisation\":\"%s\"},",
+              variant_name(req->options.variant), norm_name(norm));
+
+    sb_put(b, "\"gait_cycle\":{\"cycle_period_s\":");
+    sb_num(b, r->cycle_period_s, SERIES_DIGITS);
+    sb_put(b, ",\"events_fraction\":{\"left_heel_strike\":");
+    sb_num(b, r->events.left_heel_strike, SERIES_DIGITS);
+    sb_put(b, ",\"right_toe_off\":");
+    sb_num(b, r->events.right_toe_off, SERIES_DIGITS);
+    sb_put(b, ",\"right_heel_strike\":");
+    sb_num(b, r->events.right_heel_strike, SERIES_DIGITS);
+    sb_put(b, ",\"left_toe_off\":");
+    sb_num(b, r->events.left_toe_off, SERIES_DIGITS);
+    sb_printf(b, "},\"mean_grf_vertical_%s\":", fs);
+    sb_num(b, conv_apply(C_FORCE, norm, r->mean_grf_vertical_N, mass), SERIES_DIGITS);
+    sb_printf(b, ",\"mean_grf_anterior_%s\":", fs);
+    sb_num(b, conv_apply(C_FORCE, norm, r->mean_grf_anterior_N, mass), SERIES_DIGITS);
+    sb_put(b, "},");
+
+    sb_put(b, "\"units\":{\"cycle_fraction\":\"1\",\"time_s\":\"s\",\"phase\":\"name\"");
+    for (int i = 0; i < GP_ZHAO_SIDE_SERIES; i++)
+        sb_printf(b, ",\"%s_%s\":\"%s\"", SIDE[i].base, conv_suffix(SIDE[i].conv, norm),
+                  conv_unit(SIDE[i].conv, norm));
+    sb_printf(b, ",\"grf_total_vertical_%s\":\"%s\",\"grf_total_anterior_%s\":\"%s\"},", fs,
+              conv_unit(C_FORCE, norm), fs, conv_unit(C_FORCE, norm));
+
+    sb_put(b, "\"series\":{\"cycle_fraction\":");
+    json_array(b, r->cycle_fraction, n, C_NONE, norm, mass);
+    sb_put(b, ",\"time_s\":");
+    json_array(b, r->time_s, n, C_NONE, norm, mass);
+    sb_put(b, ",\"phase\":[");
+    for (size_t i = 0; i < n; i++)
+        sb_printf(b, "%s\"%s\"", i ? "," : "", phase_name(r->phase[i]));
+    sb_put(b, "],\"left\":");
+    json_side(b, &r->left, n, norm, mass);
+    sb_put(b, ",\"right\":");
+    json_side(b, &r->right, n, norm, mass);
+    sb_printf(b, ",\"grf_total_vertical_%s\":", fs);
+    json_array(b, r->grf_total_vertical_N, n, C_FORCE, norm, mass);
+    sb_printf(b, ",\"grf_total_anterior_%s\":", fs);
+    json_array(b, r->grf_total_anterior_N, n, C_FORCE, norm, mass);
+    sb_put(b, "}}\n");
+}
+
+static void render_csv(sbuf *b, const gp_api_request *req, const gp_zhao_result *r)
+{
+    const gp_api_normalisation norm = req->normalisation;
+    const double mass = req->input.body_mass_kg;
+    const char *fs = conv_suffix(C_FORCE, norm);
+
+    sb_put(b, "cycle_fraction,time_s,phase");
+    for (int side = 0; side < 2; side++)
+        for (int i = 0; i < GP_ZHAO_SIDE_SERIES; i++)
+            sb_printf(b, ",%s_%s_%s", side ? "right" : "left", SIDE[i].base,
+                      conv_suffix(SIDE[i].conv, norm));
+    sb_printf(b, ",grf_total_vertical_%s,grf_total_anterior_%s\r\n", fs, fs);
+    for (size_t k = 0; k < r->samples && !b->failed; k++) {
+        sb_num(b, r->cycle_fraction[k], SERIES_DIGITS);
+        sb_put(b, ",");
+        sb_num(b, r->time_s[k], SERIES_DIGITS);
+        sb_printf(b, ",%s", phase_name(r->phase[k]));
+        for (int side = 0; side < 2; side++) {
+            const gp_zhao_side *s = side ? &r->right : &r->left;
+            for (int i = 0; i < GP_ZHAO_SIDE_SERIES; i++) {
+                sb_put(b, ",");
+                sb_num(b, conv_apply(SIDE[i].conv, norm, side_series(s, i)[k], mass),
+                       SERIES_DIGITS);
+            }
+        }
+        sb_put(b, ",");
+        sb_num(b, conv_apply(C_FORCE, norm, r->grf_total_vertical_N[k], mass), SERIES_DIGITS);
+        sb_put(b, ",");
+        sb_num(b, conv_apply(C_FORCE, norm, r->grf_total_anterior_N[k], mass), SERIES_DIGITS);
+        sb_put(b, "\r\n");
+    }
+}
+
+gp_status gp_api_run(const gp_api_request *req, gp_api_format format, char **out,
+                     size_t *out_len, gp_api_error *err)
+{
+    if (req == NULL || out == NULL || out_len == NULL) {
+        gp_api_error_set(err, 500, "internal", NULL, "internal error: bad arguments");
+        return GP_EINVAL;
+    }
+    gp_status st = gp_api_validate(req, err);
+    if (st != GP_OK)
+        return st;
+
+    size_t nb = gp_zhao_result_bytes(req->options.samples);
+    void *storage = malloc(nb);
+    if (storage == NULL) {
+        gp_api_error_set(err, 500, "internal", NULL, "out of memory for %zu samples",
+                         req->options.samples);
+        return GP_ESIZE;
+    }
+    gp_zhao_result r;
+    st = gp_zhao_result_bind(&r, storage, nb, req->options.samples);
+    if (st == GP_OK) {
+        gp_field_error fe;
+        memset(&fe, 0, sizeof fe);
+        st = gp_zhao_predict(&req->input, &req->options, &r, &fe);
+    }
+    if (st != GP_OK) {
+        free(storage);
+        /* Validation passed, so any failure here is ours, not the client's. */
+        gp_api_error_set(err, 500, "internal", NULL, "prediction failed: %s", gp_strerror(st));
+        return st;
+    }
+
+    sbuf b = {0};
+    if (format == GP_API_FORMAT_CSV)
+        render_csv(&b, req, &r);
+    else
+        render_json(&b, req, &r);
+    free(storage);
+    if (b.failed || b.p == NULL) {
+        int numeric = b.failed == 2;
+        free(b.p);
+        gp_api_error_set(err, 500, "internal", NULL, "%s",
+                         numeric ? "prediction failed: a non-finite value in the output"
+                                 : "out of memory while rendering the prediction");
+        return numeric ? GP_ENUMERIC : GP_ESIZE;
+    }
+    *out = b.p;
+    *out_len = b.len;
+    return GP_OK;
+}
+
+void gp_api_mark_cached(char *doc, size_t len)
+{
+    const size_t n = sizeof CACHED_FALSE - 1;
+    if (doc != NULL && len >= n && memcmp(doc, CACHED_FALSE, n) == 0)
+        memcpy(doc, CACHED_TRUE, n);
+}
+
+/* ---- keys and ETags --------------------------------------------------- */
+
+gp_status gp_api_cache_key(const gp_api_request *req, gp_api_format format,
+                           const char *model_version, char *buf, size_t len)
+{
+    if (req == NULL || buf == NULL || len == 0)
+        return GP_EINVAL;
+    int n = snprintf(buf, len,
+                     "gaitpredict/%s;model=%s/%s;leg_length_m=%.17g;body_mass_kg=%.17g;"
+                     "cadence_strides_per_s=%.17g;samples=%zu;double_support_fraction=%.17g;"
+                     "variant=%s;normalisation=%s;format=%s",
+                     GP_API_VERSION, GP_ZHAO_MODEL_NAME,
+                     model_version != NULL ? model_version : GP_ZHAO_MODEL_VERSION,
+                     req->input.leg_length_m, req->input.body_mass_kg,
+                     req->input.cadence_strides_per_s, req->options.samples,
+                     req->options.double_support_fraction, variant_name(req->options.variant),
+                     norm_name(req->normalisation), format == GP_API_FORMAT_CSV ? "csv" : "json");
+    if (n < 0 || (size_t)n >= len) {
+        buf[0] = '\0';
+        return GP_ESIZE;
+    }
+    return GP_OK;
+}
+
+uint64_t gp_api_hash(const char *s)
+{
+    uint64_t h = 14695981039346656037ULL;
+    for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
+        h ^= *p;
+        h *= 1099511628211ULL;
+    }
+    return h;
+}
+
+void gp_api_etag(const char *key, char *buf, size_t len)
+{
+    if (buf == NULL || len == 0)
+        return;
+    snprintf(buf, len, "W/\"%016" PRIx64 "\"", gp_api_hash(key != NULL ? key : ""));
+}
+
+/** Compare one entity-tag with the weak comparison (W/ ignored). */
+static int tag_equal(const char *a, size_t alen, const char *b)
+{
+    if (alen >= 2 && a[0] == 'W' && a[1] == '/') {
+        a += 2;
+        alen -= 2;
+    }
+    if (b[0] == 'W' && b[1] == '/')
+        b += 2;
+    return strlen(b) == alen && memcmp(a, b, alen) == 0;
+}
+
+int gp_api_etag_matches(const char *inm, const char *etag)
+{
+    if (inm == NULL || etag == NULL)
+        return 0;
+    const char *p = inm;
+    while (*p) {
+        while (*p == ' ' || *p == '\t' || *p == ',')
+            p++;
+        const char *start = p;
+        while (*p && *p != ',')
+            p++;
+        const char *end = p;
+        while (end > start && (end[-1] == ' ' || end[-1] == '\t'))
+            end--;
+        size_t n = (size_t)(end - start);
+        if (n == 1 && *start == '*')
+            return 1;
+        if (n > 0 && tag_equal(start, n, etag))
+            return 1;
+    }
+    return 0;
+}
+
+/* ---- error bodies ----------------------------------------------------- */
+
+/** Append s as a JSON string body (without quotes), escaping as needed. */
+static void sb_json_escaped(sbuf *b, const char *s)
+{
+    for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
+        if (*p == '"' || *p == '\\')
+            sb_printf(b, "\\%c", *p);
+        else if (*p < 0x20 || *p == 0x7f)
+            sb_printf(b, "\\u%04x", *p);
+        else if (*p >= 0x80)
+            sb_put(b, "?"); /* never echo bytes that might not be UTF-8 */
+        else {
+            char c[2] = {(char)*p, 0};
+            sb_put(b, c);
+        }
+    }
+}
+
+char *gp_api_error_json(const gp_api_error *err, size_t *out_len)
+{
+    sbuf b = {0};
+    sb_put(&b, "{\"error\":{\"code\":\"");
+    sb_json_escaped(&b, err != NULL && err->code != NULL ? err->code : "internal");
+    sb_put(&b, "\",\"message\":\"");
+    sb_json_escaped(&b, err != NULL ? err->message : "internal error");
+    sb_put(&b, "\",\"field\":");
+    if (err != NULL && err->field[0] != '\0') {
+        sb_put(&b, "\"");
+        sb_json_escaped(&b, err->field);
+        sb_put(&b, "\"");
+    } else {
+        sb_put(&b, "null");
+    }
+    sb_put(&b, "}}\n");
+    if (b.failed) {
+        free(b.p);
+        return NULL;
+    }
+    if (out_len != NULL)
+        *out_len = b.len;
+    return b.p;
+}

@@ -1,0 +1,482 @@
+/**
+ * @file request.c
+ * @brief Request fields (JSON object or key/value strings) to a
+ *        gp_api_request, and range errors in the client's own unit.
+ *
+ * Both parsers feed one accumulator (struct acc) through one setter per
+ * field kind, so JSON, query strings and CLI flags obey the same rules.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <jansson.h>
+
+#include "gp_api.h"
+#include "gp_units.h"
+
+enum field_id {
+    F_LEG_M = 0,
+    F_LEG_CM,
+    F_MASS_KG,
+    F_CAD_SPM,
+    F_CAD_SPS,
+    F_SAMPLES,
+    F_DS,
+    F_VARIANT,
+    F_NORM,
+    F_COUNT
+};
+
+enum field_kind { K_NUMBER, K_INTEGER, K_STRING };
+
+static const struct field_def {
+    const char *name;
+    enum field_kind kind;
+} FIELDS[F_COUNT] = {
+    [F_LEG_M] = {"leg_length_m", K_NUMBER},
+    [F_LEG_CM] = {"leg_length_cm", K_NUMBER},
+    [F_MASS_KG] = {"body_mass_kg", K_NUMBER},
+    [F_CAD_SPM] = {"cadence_steps_per_min", K_NUMBER},
+    [F_CAD_SPS] = {"cadence_strides_per_s", K_NUMBER},
+    [F_SAMPLES] = {"samples", K_INTEGER},
+    [F_DS] = {"double_support_fraction", K_NUMBER},
+    [F_VARIANT] = {"variant", K_STRING},
+    [F_NORM] = {"normalisation", K_STRING},
+};
+
+/** Fields seen so far (per request, on the caller's stack). */
+struct acc {
+    int seen[F_COUNT];
+    double num[F_COUNT];
+    size_t samples;
+    gp_zhao_variant variant;
+    gp_api_normalisation norm;
+};
+
+void gp_api_error_set(gp_api_error *err, int http_status, const char *code,
+                      const char *field, const char *fmt, ...)
+{
+    if (err == NULL)
+        return;
+    err->http_status = http_status;
+    err->code = code;
+    snprintf(err->field, sizeof err->field, "%s", field != NULL ? field : "");
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err->message, sizeof err->message, fmt, ap);
+    va_end(ap);
+}
+
+static int field_lookup(const char *name)
+{
+    for (int i = 0; i < F_COUNT; i++)
+        if (strcmp(FIELDS[i].name, name) == 0)
+            return i;
+    return -1;
+}
+
+static gp_status unknown_field(const char *name, gp_api_error *err)
+{
+    /* Never echo an arbitrarily long name in full. */
+    gp_api_error_set(err, 422, "unknown_field", name,
+                     "unknown field '%.64s'; accepted: leg_length_m | leg_length_cm, "
+                     "body_mass_kg, cadence_steps_per_min | cadence_strides_per_s, "
+                     "samples, double_support_fraction, variant, normalisation",
+                     name);
+    return GP_EINVAL;
+}
+
+static gp_status mark_seen(struct acc *a, int id, gp_api_error *err)
+{
+    if (a->seen[id]) {
+        gp_api_error_set(err, 422, "duplicate_field", FIELDS[id].name,
+                         "%s given more than once", FIELDS[id].name);
+        return GP_EINVAL;
+    }
+    a->seen[id] = 1;
+    return GP_OK;
+}
+
+static gp_status samples_range_error(double got, gp_api_error *err)
+{
+    gp_api_error_set(err, 422, "out_of_range", "samples",
+                     "samples must be an integer between %d and %d (got %.17g)",
+                     GP_ZHAO_SAMPLES_MIN, GP_API_SAMPLES_MAX, got);
+    return GP_ERANGE;
+}
+
+static gp_status set_number(struct acc *a, int id, double v, gp_api_error *err)
+{
+    if (!isfinite(v)) {
+        gp_api_error_set(err, 422, "invalid_number", FIELDS[id].name,
+                         "%s must be a finite number", FIELDS[id].name);
+        return GP_ENOTFINITE;
+    }
+    a->num[id] = v;
+    return GP_OK;
+}
+
+static gp_status set_integer(struct acc *a, long long v, gp_api_error *err)
+{
+    /* Anything beyond the cap is rejected now: no size_t overflow later. */
+    if (v < GP_ZHAO_SAMPLES_MIN || v > GP_API_SAMPLES_MAX)
+        return samples_range_error((double)v, err);
+    a->samples = (size_t)v;
+    return GP_OK;
+}
+
+static gp_status set_string(struct acc *a, int id, const char *s, gp_api_error *err)
+{
+    if (id == F_VARIANT) {
+        gp_zhao_variant v;
+        if (gp_zhao_variant_from_name(s, &v) != GP_OK) {
+            gp_api_error_set(err, 422, "invalid_value", "variant",
+                             "variant must be one of: pendulum, literal (got '%.32s')", s);
+            return GP_EVARIANT;
+        }
+        a->variant = v;
+        return GP_OK;
+    }
+    if (strcmp(s, "none") == 0) {
+        a->norm = GP_API_NORM_NONE;
+    } else if (strcmp(s, "body_mass") == 0) {
+        a->norm = GP_API_NORM_BODY_MASS;
+    } else {
+        gp_api_error_set(err, 422, "invalid_value", "normalisation",
+                         "normalisation must be one of: none, body_mass (got '%.32s')", s);
+        return GP_EINVAL;
+    }
+    return GP_OK;
+}
+
+static gp_status conflict(const char *a, const char *b, gp_api_error *err)
+{
+    gp_api_error_set(err, 422, "conflicting_fields", b, "give either %s or %s, not both", a, b);
+    return GP_EINVAL;
+}
+
+static gp_status missing(const char *what, gp_api_error *err)
+{
+    gp_api_error_set(err, 422, "missing_field", what, "%s is required", what);
+    return GP_EINVAL;
+}
+
+/** Conflicts, missing fields, unit conversion to SI. Writes *out on success. */
+static gp_status acc_finish(const struct acc *a, gp_api_request *out, gp_api_error *err)
+{
+    if (a->seen[F_LEG_M] && a->seen[F_LEG_CM])
+        return conflict("leg_length_m", "leg_length_cm", err);
+    if (a->seen[F_CAD_SPM] && a->seen[F_CAD_SPS])
+        return conflict("cadence_steps_per_min", "cadence_strides_per_s", err);
+    if (!a->seen[F_LEG_M] && !a->seen[F_LEG_CM])
+        return missing("leg_length_m or leg_length_cm", err);
+    if (!a->seen[F_MASS_KG])
+        return missing("body_mass_kg", err);
+    if (!a->seen[F_CAD_SPM] && !a->seen[F_CAD_SPS])
+        return missing("cadence_steps_per_min or cadence_strides_per_s", err);
+
+    gp_api_request r;
+    memset(&r, 0, sizeof r);
+    r.options = gp_zhao_options_default();
+    if (a->seen[F_LEG_CM]) {
+        r.leg_length_unit = GP_API_LEN_CM;
+        r.leg_length_sent = a->num[F_LEG_CM];
+        r.input.leg_length_m = gp_cm_to_m(a->num[F_LEG_CM]);
+    } else {
+        r.leg_length_unit = GP_API_LEN_M;
+        r.leg_length_sent = a->num[F_LEG_M];
+        r.input.leg_length_m = a->num[F_LEG_M];
+    }
+    r.input.body_mass_kg = a->num[F_MASS_KG];
+    if (a->seen[F_CAD_SPM]) {
+        r.cadence_unit = GP_API_CAD_STEPS_PER_MIN;
+        r.cadence_sent = a->num[F_CAD_SPM];
+        r.input.cadence_strides_per_s = gp_steps_per_min_to_strides_per_s(a->num[F_CAD_SPM]);
+    } else {
+        r.cadence_unit = GP_API_CAD_STRIDES_PER_S;
+        r.cadence_sent = a->num[F_CAD_SPS];
+        r.input.cadence_strides_per_s = a->num[F_CAD_SPS];
+    }
+    if (a->seen[F_SAMPLES])
+        r.options.samples = a->samples;
+    if (a->seen[F_DS])
+        r.options.double_support_fraction = a->num[F_DS];
+    if (a->seen[F_VARIANT])
+        r.options.variant = a->variant;
+    if (a->seen[F_NORM])
+        r.normalisation = a->norm;
+    *out = r;
+    return GP_OK;
+}
+
+static gp_status wrong_type(int id, gp_api_error *err)
+{
+    static const char *const what[] = {
+        [K_NUMBER] = "a number", [K_INTEGER] = "an integer", [K_STRING] = "a string"};
+    gp_api_error_set(err, 422, "invalid_type", FIELDS[id].name, "%s must be %s",
+                     FIELDS[id].name, what[FIELDS[id].kind]);
+    return GP_EINVAL;
+}
+
+gp_status gp_api_parse_json(const char *body, size_t len, gp_api_request *out,
+                            gp_api_error *err)
+{
+    if (body == NULL || out == NULL) {
+        gp_api_error_set(err, 500, "internal", NULL, "internal error: no body");
+        return GP_EINVAL;
+    }
+    json_error_t jerr;
+    json_t *root = json_loadb(body, len, JSON_REJECT_DUPLICATES, &jerr);
+    if (root == NULL) {
+        gp_api_error_set(err, 400, "malformed_json", NULL,
+                         "malformed JSON at line %d, column %d: %.120s", jerr.line,
+                         jerr.column, jerr.text);
+        return GP_EINVAL;
+    }
+    gp_status st = GP_OK;
+    if (!json_is_object(root)) {
+        gp_api_error_set(err, 422, "invalid_body", NULL,
+                         "the body must be a JSON object with the prediction's fields");
+        st = GP_EINVAL;
+        goto done;
+    }
+    struct acc a;
+    memset(&a, 0, sizeof a);
+    const char *key;
+    json_t *val;
+    json_object_foreach(root, key, val) {
+        int id = field_lookup(key);
+        if (id < 0) {
+            st = unknown_field(key, err);
+            goto done;
+        }
+        if ((st = mark_seen(&a, id, err)) != GP_OK)
+            goto done;
+        switch (FIELDS[id].kind) {
+        case K_NUMBER:
+            if (!json_is_number(val)) {
+                st = wrong_type(id, err);
+                goto done;
+            }
+            st = set_number(&a, id, json_number_value(val), err);
+            break;
+        case K_INTEGER:
+            if (!json_is_integer(val)) {
+                st = wrong_type(id, err);
+                goto done;
+            }
+            st = set_integer(&a, (long long)json_integer_value(val), err);
+            break;
+        case K_STRING:
+            if (!json_is_string(val)) {
+                st = wrong_type(id, err);
+                goto done;
+            }
+            st = set_string(&a, id, json_string_value(val), err);
+            break;
+        }
+        if (st != GP_OK)
+            goto done;
+    }
+    st = acc_finish(&a, out, err);
+done:
+    json_decref(root);
+    return st;
+}
+
+/** A complete decimal number, nothing before or after it. */
+static int parse_double(const char *s, double *out)
+{
+    if (s == NULL || *s == '\0' || *s == ' ' || *s == '\t' || *s == '\n')
+        return 0;
+    /* strtod also accepts hex floats, "inf" and "nan": only plain decimals. */
+    for (const char *p = s; *p; p++)
+        if (!strchr("0123456789+-.eE", *p))
+            return 0;
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (*end != '\0' || errno == ERANGE)
+        return 0;
+    *out = v;
+    return 1;
+}
+
+static int parse_integer(const char *s, long long *out)
+{
+    if (s == NULL || *s == '\0')
+        return 0;
+    const char *p = s;
+    if (*p == '-' || *p == '+')
+        p++;
+    if (*p == '\0')
+        return 0;
+    for (const char *q = p; *q; q++)
+        if (*q < '0' || *q > '9')
+            return 0;
+    char *end;
+    errno = 0;
+    long long v = strtoll(s, &end, 10);
+    if (*end != '\0')
+        return 0;
+    if (errno == ERANGE) /* clamp: still out of range, reported as such */
+        v = (s[0] == '-') ? -1 : GP_API_SAMPLES_MAX + 1LL;
+    *out = v;
+    return 1;
+}
+
+gp_status gp_api_parse_kv(const gp_api_kv *pairs, size_t n, gp_api_request *out,
+                          gp_api_error *err)
+{
+    if ((pairs == NULL && n > 0) || out == NULL) {
+        gp_api_error_set(err, 500, "internal", NULL, "internal error: no fields");
+        return GP_EINVAL;
+    }
+    struct acc a;
+    memset(&a, 0, sizeof a);
+    for (size_t i = 0; i < n; i++) {
+        const char *key = pairs[i].key != NULL ? pairs[i].key : "";
+        const char *val = pairs[i].value;
+        int id = field_lookup(key);
+        if (id < 0)
+            return unknown_field(key, err);
+        gp_status st = mark_seen(&a, id, err);
+        if (st != GP_OK)
+            return st;
+        if (val == NULL || *val == '\0') {
+            gp_api_error_set(err, 422, "invalid_type", FIELDS[id].name, "%s needs a value",
+                             FIELDS[id].name);
+            return GP_EINVAL;
+        }
+        switch (FIELDS[id].kind) {
+        case K_NUMBER: {
+            double v;
+            if (!parse_double(val, &v)) {
+                gp_api_error_set(err, 422, "invalid_number", FIELDS[id].name,
+                                 "%s must be a finite decimal number (got '%.32s')",
+                                 FIELDS[id].name, val);
+                return GP_EINVAL;
+            }
+            st = set_number(&a, id, v, err);
+            break;
+        }
+        case K_INTEGER: {
+            long long v;
+            if (!parse_integer(val, &v))
+                return wrong_type(id, err);
+            st = set_integer(&a, v, err);
+            break;
+        }
+        case K_STRING:
+            st = set_string(&a, id, val, err);
+            break;
+        }
+        if (st != GP_OK)
+            return st;
+    }
+    return acc_finish(&a, out, err);
+}
+
+/* ---- range errors in the client's unit ---------------------------------- */
+
+static int starts_with(const char *s, const char *prefix)
+{
+    return s != NULL && strncmp(s, prefix, strlen(prefix)) == 0;
+}
+
+/**
+ * Turn the core's canonical SI field error into one naming the field the
+ * client sent, in its unit. Conversions go through gp_units.h only.
+ */
+static void convert_field_error(const gp_api_request *req, gp_status st,
+                                const gp_field_error *fe, gp_api_error *err)
+{
+    const char *name = fe->field != NULL ? fe->field : "input";
+    const char *unit = fe->unit != NULL ? fe->unit : "";
+    double lo = fe->min, hi = fe->max, got = fe->value;
+    int integer = 0;
+
+    if (starts_with(name, "leg_length")) {
+        if (req->leg_length_unit == GP_API_LEN_CM) {
+            double m_per_cm = gp_cm_to_m(1.0);
+            name = "leg_length_cm";
+            unit = " cm";
+            lo /= m_per_cm;
+            hi /= m_per_cm;
+        } else {
+            name = "leg_length_m";
+            unit = " m";
+        }
+        got = req->leg_length_sent;
+    } else if (starts_with(name, "body_mass")) {
+        name = "body_mass_kg";
+        unit = " kg";
+        got = req->input.body_mass_kg;
+    } else if (starts_with(name, "cadence")) {
+        if (req->cadence_unit == GP_API_CAD_STEPS_PER_MIN) {
+            name = "cadence_steps_per_min";
+            unit = " steps/min";
+            lo = gp_strides_per_s_to_steps_per_min(lo);
+            hi = gp_strides_per_s_to_steps_per_min(hi);
+        } else {
+            name = "cadence_strides_per_s";
+            unit = " strides/s";
+        }
+        got = req->cadence_sent;
+    } else if (starts_with(name, "samples")) {
+        name = "samples";
+        unit = "";
+        integer = 1;
+        if (hi > GP_API_SAMPLES_MAX)
+            hi = GP_API_SAMPLES_MAX;
+        got = (double)req->options.samples;
+    } else if (starts_with(name, "double_support")) {
+        name = "double_support_fraction";
+        unit = " (fraction of the gait cycle)";
+        got = req->options.double_support_fraction;
+    } else if (starts_with(name, "variant")) {
+        gp_api_error_set(err, 422, "invalid_value", "variant",
+                         "variant must be one of: pendulum, literal");
+        return;
+    }
+    /* Otherwise a field this layer does not know: the core's own words. */
+
+    if (st == GP_ENOTFINITE) {
+        gp_api_error_set(err, 422, "invalid_number", name, "%s must be a finite number", name);
+        return;
+    }
+    if (integer)
+        gp_api_error_set(err, 422, "out_of_range", name,
+                         "%s must be an integer between %.0f and %.0f (got %.17g)", name, lo, hi,
+                         got);
+    else
+        gp_api_error_set(err, 422, "out_of_range", name,
+                         "%s must be between %.6g and %.6g%s%s (got %.10g)", name, lo, hi,
+                         unit[0] == ' ' || unit[0] == '\0' ? "" : " ", unit, got);
+}
+
+gp_status gp_api_validate(const gp_api_request *req, gp_api_error *err)
+{
+    if (req == NULL) {
+        gp_api_error_set(err, 500, "internal", NULL, "internal error: no request");
+        return GP_EINVAL;
+    }
+    gp_field_error fe;
+    memset(&fe, 0, sizeof fe);
+    gp_status st = gp_zhao_validate(&req->input, &req->options, &fe);
+    if (st == GP_OK) {
+        if (req->options.samples > GP_API_SAMPLES_MAX)
+            return samples_range_error((double)req->options.samples, err);
+        return GP_OK;
+    }
+    if (st == GP_EINVAL && fe.field == NULL) {
+        gp_api_error_set(err, 500, "internal", NULL, "internal error: %s", gp_strerror(st));
+        return st;
+    }
+    convert_field_error(req, st, &fe, err);
+    return st;
+}
