@@ -1,0 +1,957 @@
+/**
+ * @file validate.c
+ * @brief `make validate`: the Zhao et al. (2026) predictor against the
+ *        Fukuchi et al. (2018) walking data set; writes docs/validation.md
+ *        and docs/figures/<condition>.svg and prints a compact summary.
+ *
+ * Usage: validate --data DIR --out DIR
+ *
+ * DIR/meta.json lists the conditions (file, subject's leg length and body
+ * mass, cadence); every input comes from there, nothing is typed in here.
+ * Each measured side is in its own gait cycle (from its own heel strike);
+ * the model's cycle starts at left heel strike, so the model's right side
+ * is shifted by half a cycle before it is compared. Units are converted
+ * only through gp_units.h; agreement only through gp_stats.h.
+ *
+ * Exit status: 0 on success, 1 on any read, compute or write failure (with
+ * a message naming the file and line), 2 on a usage error.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "csv.h"
+#include "gp_error.h"
+#include "gp_stats.h"
+#include "gp_units.h"
+#include "gp_zhao.h"
+#include "svg.h"
+
+/* 101 samples over 0..100 % inclusive; one period is samples 0..99. */
+#define NS 101
+#define NP 100
+#define HALF 50
+#define NSIDE 2
+#define NVAR 7
+#define NVARIANT ((size_t)GP_ZHAO_VARIANT_COUNT)
+
+typedef enum var_kind { K_ANGLE, K_MOMENT, K_FORCE } var_kind;
+
+/** One compared variable, with the paper's reported accuracy for it. */
+typedef struct var_def {
+    const char *title;      /**< for tables and panel titles */
+    const char *unit;       /**< the comparison unit */
+    const char *column;     /**< measured column without the side prefix */
+    var_kind kind;
+    /* Zhao H, Wei G, Xie J, et al. PLoS One 2026;21(1):e0338041, Tables
+     * 2-4: mean rRMSE [%] and Pearson rho over its 4 test subjects. */
+    double paper_rrmse_pct;
+    double paper_rho;
+} var_def;
+
+static const var_def VARS[NVAR] = {
+    {"Hip flexion angle", "deg", "hip_flexion_deg", K_ANGLE, 7.38, 0.99},
+    {"Knee flexion angle", "deg", "knee_flexion_deg", K_ANGLE, 9.84, 0.98},
+    {"Hip extensor moment", "N·m/kg", "hip_extensor_moment_Nm_per_kg",
+     K_MOMENT, 17.32, 0.86},
+    {"Knee extensor moment", "N·m/kg", "knee_extensor_moment_Nm_per_kg",
+     K_MOMENT, 20.95, 0.84},
+    {"Ankle plantarflexor moment", "N·m/kg",
+     "ankle_plantarflexor_moment_Nm_per_kg", K_MOMENT, 13.06, 0.93},
+    {"Vertical GRF", "BW", "grf_vertical_BW", K_FORCE, 9.99, 0.94},
+    {"Anterior-posterior GRF", "BW", "grf_anterior_BW", K_FORCE, 11.83, 0.93},
+};
+
+static const char *const SIDE_NAME[NSIDE] = {"left", "right"};
+
+/** The model series of variable `var` of one side (SI). */
+static const double *side_series(const gp_zhao_side *s, size_t var)
+{
+    switch (var) {
+    case 0: return s->hip_flexion_rad;
+    case 1: return s->knee_flexion_rad;
+    case 2: return s->hip_extensor_moment_Nm;
+    case 3: return s->knee_extensor_moment_Nm;
+    case 4: return s->ankle_plantarflexor_moment_Nm;
+    case 5: return s->grf_vertical_N;
+    default: return s->grf_anterior_N;
+    }
+}
+
+/** SI model value to the comparison unit: the only conversion, gp_units.h. */
+static double to_unit(var_kind k, double si, double mass_kg)
+{
+    switch (k) {
+    case K_ANGLE: return gp_rad_to_deg(si);
+    case K_MOMENT: return gp_moment_per_kg(si, mass_kg);
+    default: return gp_force_to_bw(si, mass_kg);
+    }
+}
+
+/** Results of one variant on one condition. */
+typedef struct variant_run {
+    double pred[NSIDE][NVAR][NS]; /**< each side in its own cycle, unit of VARS */
+    gp_agreement ag[NSIDE][NVAR];
+    int best_lag[NSIDE][NVAR];    /**< % of cycle; > 0: the prediction is early */
+    double best_rho[NSIDE][NVAR];
+    double mean_v_bw, mean_ap_bw; /**< total GRF cycle means / (M g) */
+    gp_gait_events events;
+    double period_s;
+    /** max over variables of max |right (own cycle) - left| / measured range:
+     *  the model's right side should be its left shifted by half a cycle. */
+    double asymmetry;
+} variant_run;
+
+typedef struct condition {
+    char id[128];        /**< file name without ".csv" and "_gaitcycle_101pts" */
+    char file[256];
+    long meta_line;      /**< line of the condition in meta.json */
+    long subject;
+    char cond[32];
+    double speed_m_s;    /**< NaN if absent */
+    double leg_m, mass_kg, height_m, cadence_spm, cadence_sps;
+    uint64_t fnv;
+    size_t bytes;
+    char crosscheck[160];
+    double meas[NSIDE][NVAR][NS]; /**< each side in its own cycle */
+    double meas_mean_v_bw, meas_mean_ap_bw;
+    variant_run run[GP_ZHAO_VARIANT_COUNT];
+} condition;
+
+static void die(const char *msg)
+{
+    fprintf(stderr, "validate: %s\n", msg);
+    exit(1);
+}
+
+/* ---- meta.json ----------------------------------------------------------- */
+
+static int json_number(const vd_json *obj, const char *key, const char *path,
+                       size_t idx, double *out, char *err)
+{
+    const vd_json *v = vd_json_get(obj, key);
+    if (v == NULL || v->type != VD_JSON_NUMBER || !isfinite(v->number)) {
+        vd_errorf(err, VD_ERR_LEN,
+                  "%s:%ld: conditions[%zu]: missing or non-numeric \"%s\"",
+                  path, v ? v->line : obj->line, idx, key);
+        return -1;
+    }
+    *out = v->number;
+    return 0;
+}
+
+static int json_string(const vd_json *obj, const char *key, const char *path,
+                       size_t idx, char *out, size_t outlen, char *err)
+{
+    const vd_json *v = vd_json_get(obj, key);
+    if (v == NULL || v->type != VD_JSON_STRING) {
+        vd_errorf(err, VD_ERR_LEN,
+                  "%s:%ld: conditions[%zu]: missing string \"%s\"", path,
+                  v ? v->line : obj->line, idx, key);
+        return -1;
+    }
+    if (strlen(v->string) >= outlen) {
+        vd_errorf(err, VD_ERR_LEN, "%s:%ld: conditions[%zu]: \"%s\" too long",
+                  path, v->line, idx, key);
+        return -1;
+    }
+    strcpy(out, v->string);
+    return 0;
+}
+
+static void make_id(const char *file, char *id, size_t len)
+{
+    snprintf(id, len, "%s", file);
+    size_t n = strlen(id);
+    if (n > 4 && strcmp(id + n - 4, ".csv") == 0)
+        id[n -= 4] = '\0';
+    const char *suffix = "_gaitcycle_101pts";
+    size_t sl = strlen(suffix);
+    if (n > sl && strcmp(id + n - sl, suffix) == 0)
+        id[n - sl] = '\0';
+}
+
+/** Fill the per-condition inputs from meta.json's "conditions". */
+static condition *read_meta(const vd_json *meta, const char *path, size_t *ncond,
+                            char *err)
+{
+    const vd_json *arr = vd_json_get(meta, "conditions");
+    if (arr == NULL || arr->type != VD_JSON_ARRAY || arr->count == 0) {
+        vd_errorf(err, VD_ERR_LEN, "%s:%ld: no non-empty \"conditions\" array",
+                  path, meta->line);
+        return NULL;
+    }
+    condition *c = calloc(arr->count, sizeof *c);
+    if (c == NULL) {
+        vd_errorf(err, VD_ERR_LEN, "out of memory");
+        return NULL;
+    }
+    for (size_t i = 0; i < arr->count; i++) {
+        const vd_json *o = &arr->items[i];
+        condition *ci = &c[i];
+        double subj = 0.0;
+        if (o->type != VD_JSON_OBJECT) {
+            vd_errorf(err, VD_ERR_LEN, "%s:%ld: conditions[%zu] is not an object",
+                      path, o->line, i);
+            free(c);
+            return NULL;
+        }
+        ci->meta_line = o->line;
+        const vd_json *anth = vd_json_get(o, "subject_anthropometrics");
+        if (anth == NULL || anth->type != VD_JSON_OBJECT) {
+            vd_errorf(err, VD_ERR_LEN,
+                      "%s:%ld: conditions[%zu]: no \"subject_anthropometrics\" object",
+                      path, o->line, i);
+            free(c);
+            return NULL;
+        }
+        if (json_string(o, "file", path, i, ci->file, sizeof ci->file, err) ||
+            json_string(o, "condition", path, i, ci->cond, sizeof ci->cond, err) ||
+            json_number(o, "subject", path, i, &subj, err) ||
+            json_number(o, "cadence_steps_per_min", path, i, &ci->cadence_spm, err) ||
+            json_number(anth, "leg_length_m", path, i, &ci->leg_m, err) ||
+            json_number(anth, "body_mass_kg", path, i, &ci->mass_kg, err)) {
+            free(c);
+            return NULL;
+        }
+        if (strchr(ci->file, '/') != NULL) {
+            vd_errorf(err, VD_ERR_LEN, "%s:%ld: conditions[%zu]: file \"%s\" "
+                      "must be a plain name in the data folder",
+                      path, o->line, i, ci->file);
+            free(c);
+            return NULL;
+        }
+        ci->subject = lround(subj);
+        if (json_number(anth, "height_m", path, i, &ci->height_m, err) != 0)
+            ci->height_m = NAN;
+        if (json_number(o, "treadmill_speed_m_s", path, i, &ci->speed_m_s, err) != 0)
+            ci->speed_m_s = NAN;
+        err[0] = '\0';
+        ci->cadence_sps = gp_steps_per_min_to_strides_per_s(ci->cadence_spm);
+        make_id(ci->file, ci->id, sizeof ci->id);
+    }
+    *ncond = arr->count;
+    return c;
+}
+
+/**
+ * Cross-check one condition's inputs against the dataset authors' table
+ * subjects_speeds_cadence_h2a.csv (treadmill Tnn = SpeedCat Vn). A missing
+ * row is noted; a disagreeing row is an error.
+ */
+static int crosscheck(condition *c, const vd_table *h2a, char *err)
+{
+    long cs = vd_table_col(h2a, "Subject"), cc = vd_table_col(h2a, "SpeedCat");
+    long cl = vd_table_col(h2a, "LegLength"), cm = vd_table_col(h2a, "Mass");
+    long ck = vd_table_col(h2a, "Cadence");
+    if (cs < 0 || cc < 0 || cl < 0 || cm < 0 || ck < 0) {
+        vd_errorf(err, VD_ERR_LEN, "%s:1: expected columns Subject, SpeedCat, "
+                  "LegLength, Mass, Cadence", h2a->path);
+        return -1;
+    }
+    char cat[40];
+    if (c->cond[0] != 'T') {
+        snprintf(c->crosscheck, sizeof c->crosscheck,
+                 "not cross-checked (condition %s is not treadmill)", c->cond);
+        return 0;
+    }
+    snprintf(cat, sizeof cat, "V%ld", strtol(c->cond + 1, NULL, 10));
+    for (size_t r = 0; r < h2a->nrows; r++) {
+        if (strtol(vd_table_cell(h2a, r, (size_t)cs), NULL, 10) != c->subject ||
+            strcmp(vd_table_cell(h2a, r, (size_t)cc), cat) != 0)
+            continue;
+        double leg = strtod(vd_table_cell(h2a, r, (size_t)cl), NULL);
+        double mass = strtod(vd_table_cell(h2a, r, (size_t)cm), NULL);
+        double cad = strtod(vd_table_cell(h2a, r, (size_t)ck), NULL);
+        if (fabs(leg - c->leg_m) > 1e-9 * fabs(leg) + 1e-12 ||
+            fabs(mass - c->mass_kg) > 1e-9 * fabs(mass) + 1e-12 ||
+            fabs(cad - c->cadence_spm) > 1e-9 * fabs(cad) + 1e-12) {
+            vd_errorf(err, VD_ERR_LEN,
+                      "%s:%zu: subject %ld %s: leg %.6g m, mass %.6g kg, cadence "
+                      "%.10g steps/min disagree with meta.json line %ld "
+                      "(%.6g, %.6g, %.10g)",
+                      h2a->path, h2a->row_line[r], c->subject, cat, leg, mass, cad,
+                      c->meta_line, c->leg_m, c->mass_kg, c->cadence_spm);
+            return -1;
+        }
+        snprintf(c->crosscheck, sizeof c->crosscheck,
+                 "agrees with subjects_speeds_cadence_h2a.csv line %zu",
+                 h2a->row_line[r]);
+        return 0;
+    }
+    snprintf(c->crosscheck, sizeof c->crosscheck,
+             "no row for subject %ld %s in subjects_speeds_cadence_h2a.csv",
+             c->subject, cat);
+    return 0;
+}
+
+/* ---- measured curves ----------------------------------------------------- */
+
+static int read_measured(condition *c, const char *dir, char *err)
+{
+    char path[4096];
+    vd_table t;
+    double pct[NS + 1];
+    snprintf(path, sizeof path, "%s/%s", dir, c->file);
+    if (vd_table_read(path, &t, err, VD_ERR_LEN) != 0)
+        return -1;
+    c->fnv = t.fnv1a;
+    c->bytes = t.bytes;
+    if (t.nrows != NS) {
+        vd_errorf(err, VD_ERR_LEN, "%s: %zu data rows, expected %d (0..100 %%)",
+                  path, t.nrows, NS);
+        vd_table_free(&t);
+        return -1;
+    }
+    if (vd_table_numeric(&t, "gait_cycle_pct", pct, err, VD_ERR_LEN) != 0) {
+        vd_table_free(&t);
+        return -1;
+    }
+    for (size_t k = 0; k < NS; k++)
+        if (!(fabs(pct[k] - (double)k) < 1e-9)) {
+            vd_errorf(err, VD_ERR_LEN, "%s:%zu: gait_cycle_pct is %g, expected %zu",
+                      path, t.row_line[k], pct[k], k);
+            vd_table_free(&t);
+            return -1;
+        }
+    for (size_t s = 0; s < NSIDE; s++)
+        for (size_t v = 0; v < NVAR; v++) {
+            char name[128];
+            snprintf(name, sizeof name, "%s_%s", SIDE_NAME[s], VARS[v].column);
+            if (vd_table_numeric(&t, name, c->meas[s][v], err, VD_ERR_LEN) != 0) {
+                vd_table_free(&t);
+                return -1;
+            }
+        }
+    vd_table_free(&t);
+
+    /* Total GRF in the left cycle: right foot's own-cycle sample (k+50) mod
+     * 100 is left-cycle sample k. A missing (NaN) foot force counts as 0. */
+    double sv = 0.0, sa = 0.0;
+    for (size_t k = 0; k < NP; k++) {
+        size_t kr = (k + HALF) % NP;
+        double lv = c->meas[0][5][k], rv = c->meas[1][5][kr];
+        double la = c->meas[0][6][k], ra = c->meas[1][6][kr];
+        sv += (isfinite(lv) ? lv : 0.0) + (isfinite(rv) ? rv : 0.0);
+        sa += (isfinite(la) ? la : 0.0) + (isfinite(ra) ? ra : 0.0);
+    }
+    c->meas_mean_v_bw = sv / NP;
+    c->meas_mean_ap_bw = sa / NP;
+    return 0;
+}
+
+/* ---- prediction and agreement -------------------------------------------- */
+
+static int run_variant(condition *c, gp_zhao_variant var, void *storage,
+                       size_t bytes, char *err)
+{
+    gp_zhao_input in = {c->leg_m, c->mass_kg, c->cadence_sps};
+    gp_zhao_options opt = gp_zhao_options_default();
+    gp_zhao_result res;
+    gp_field_error fe;
+    gp_status st;
+    variant_run *r = &c->run[var];
+    opt.samples = NS;
+    opt.variant = var;
+    memset(&fe, 0, sizeof fe);
+    if ((st = gp_zhao_result_bind(&res, storage, bytes, NS)) != GP_OK) {
+        vd_errorf(err, VD_ERR_LEN, "gp_zhao_result_bind: %s", gp_strerror(st));
+        return -1;
+    }
+    st = gp_zhao_predict(&in, &opt, &res, &fe);
+    if (st != GP_OK) {
+        vd_errorf(err, VD_ERR_LEN,
+                  "%s: gp_zhao_predict (variant %s, leg %g m, mass %g kg, "
+                  "cadence %g strides/s): %s (field %s [%s] = %g, accepted %g..%g)",
+                  c->file, gp_zhao_variant_name(var), in.leg_length_m,
+                  in.body_mass_kg, in.cadence_strides_per_s, gp_strerror(st),
+                  fe.field ? fe.field : "?", fe.unit ? fe.unit : "?", fe.value,
+                  fe.min, fe.max);
+        return -1;
+    }
+    if (res.samples != NS) {
+        vd_errorf(err, VD_ERR_LEN, "%s: gp_zhao_predict returned %zu samples, "
+                  "asked for %d", c->file, res.samples, NS);
+        return -1;
+    }
+    for (size_t v = 0; v < NVAR; v++) {
+        const double *l = side_series(&res.left, v);
+        const double *rt = side_series(&res.right, v);
+        for (size_t k = 0; k < NS; k++) {
+            /* left: model cycle = left cycle; right: right heel strike is at
+             * model sample 50, so right-cycle k is model (k+50) mod 100. */
+            r->pred[0][v][k] = to_unit(VARS[v].kind, l[k], c->mass_kg);
+            r->pred[1][v][k] =
+                to_unit(VARS[v].kind, rt[(k + HALF) % NP], c->mass_kg);
+        }
+    }
+    r->asymmetry = 0.0;
+    for (size_t v = 0; v < NVAR; v++) {
+        double lo = INFINITY, hi = -INFINITY;
+        for (size_t k = 0; k < NS; k++)
+            if (isfinite(c->meas[0][v][k])) {
+                lo = fmin(lo, c->meas[0][v][k]);
+                hi = fmax(hi, c->meas[0][v][k]);
+            }
+        for (size_t k = 0; k < NS; k++) {
+            double d = fabs(r->pred[1][v][k] - r->pred[0][v][k]) / (hi - lo);
+            if (!(d <= r->asymmetry))
+                r->asymmetry = d; /* NaN propagates */
+        }
+    }
+    r->mean_v_bw = gp_force_to_bw(res.mean_grf_vertical_N, c->mass_kg);
+    r->mean_ap_bw = gp_force_to_bw(res.mean_grf_anterior_N, c->mass_kg);
+    r->events = res.events;
+    r->period_s = res.cycle_period_s;
+
+    for (size_t s = 0; s < NSIDE; s++)
+        for (size_t v = 0; v < NVAR; v++) {
+            st = gp_agreement_compute(r->pred[s][v], c->meas[s][v], NS,
+                                      &r->ag[s][v]);
+            if (st != GP_OK) {
+                vd_errorf(err, VD_ERR_LEN,
+                          "%s: gp_agreement_compute (variant %s, %s %s): %s",
+                          c->file, gp_zhao_variant_name(var), SIDE_NAME[s],
+                          VARS[v].title, gp_strerror(st));
+                return -1;
+            }
+            if (r->ag[s][v].n != NS)
+                fprintf(stderr, "validate: warning: %s %s %s %s: %zu of %d "
+                        "pairs finite\n", c->id, gp_zhao_variant_name(var),
+                        SIDE_NAME[s], VARS[v].title, r->ag[s][v].n, NS);
+            /* Diagnostic: the circular delay of the prediction (in % of the
+             * cycle) that best correlates with the measurement. */
+            int best = 0;
+            double best_rho = -2.0;
+            for (int lag = -HALF; lag < HALF; lag++) {
+                double sh[NS];
+                gp_agreement a;
+                for (size_t k = 0; k < NP; k++) {
+                    long src = ((long)k - lag) % NP;
+                    if (src < 0)
+                        src += NP;
+                    sh[k] = r->pred[s][v][(size_t)src];
+                }
+                sh[NP] = sh[0];
+                if (gp_agreement_compute(sh, c->meas[s][v], NS, &a) == GP_OK &&
+                    (a.rho > best_rho + 1e-12 ||
+                     (fabs(a.rho - best_rho) <= 1e-12 && abs(lag) < abs(best)))) {
+                    best_rho = a.rho;
+                    best = lag;
+                }
+            }
+            r->best_lag[s][v] = best;
+            r->best_rho[s][v] = best_rho;
+        }
+    return 0;
+}
+
+/* ---- summaries ----------------------------------------------------------- */
+
+typedef struct summary {
+    double rrmse, rrmse_off, rho, rmse;
+} summary;
+
+static summary summarize(const condition *c, size_t nc, size_t var, size_t v)
+{
+    summary s = {0.0, 0.0, 0.0, 0.0};
+    double n = 0.0;
+    for (size_t i = 0; i < nc; i++)
+        for (size_t side = 0; side < NSIDE; side++) {
+            const gp_agreement *a = &c[i].run[var].ag[side][v];
+            s.rrmse += a->rrmse;
+            s.rrmse_off += a->rrmse_offset_removed;
+            s.rho += a->rho;
+            s.rmse += a->rmse;
+            n += 1.0;
+        }
+    s.rrmse /= n;
+    s.rrmse_off /= n;
+    s.rho /= n;
+    s.rmse /= n;
+    return s;
+}
+
+static void print_summary(const condition *c, size_t nc, gp_zhao_variant def)
+{
+    printf("validate: %s %s against Fukuchi 2018 WBDS, %zu conditions x 2 sides\n",
+           GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, nc);
+    printf("mean rRMSE %% / rRMSE offset removed %% / rho (paper: rRMSE %% rho)\n");
+    printf("%-27s %13s", "variable", "paper rRMSE ρ");
+    for (size_t var = 0; var < NVARIANT; var++) {
+        char h[64];
+        snprintf(h, sizeof h, "%s%s", gp_zhao_variant_name((gp_zhao_variant)var),
+                 var == (size_t)def ? " (default)" : "");
+        printf("  %23s", h);
+    }
+    printf("\n");
+    for (size_t v = 0; v < NVAR; v++) {
+        printf("%-27s %6.2f  %5.2f", VARS[v].title, VARS[v].paper_rrmse_pct,
+               VARS[v].paper_rho);
+        for (size_t var = 0; var < NVARIANT; var++) {
+            summary s = summarize(c, nc, var, v);
+            printf("  %6.1f / %6.1f / %5.2f", 100.0 * s.rrmse,
+                   100.0 * s.rrmse_off, s.rho);
+        }
+        printf("\n");
+    }
+    printf("total GRF cycle means [BW] vertical, AP: measured");
+    for (size_t var = 0; var < NVARIANT; var++)
+        printf(" | %s", gp_zhao_variant_name((gp_zhao_variant)var));
+    printf("\n");
+    for (size_t i = 0; i < nc; i++) {
+        printf("  %-22s %6.3f %7.4f", c[i].id, c[i].meas_mean_v_bw,
+               c[i].meas_mean_ap_bw);
+        for (size_t var = 0; var < NVARIANT; var++)
+            printf(" | %6.3f %7.4f", c[i].run[var].mean_v_bw,
+                   c[i].run[var].mean_ap_bw);
+        printf("\n");
+    }
+}
+
+/* ---- figures ------------------------------------------------------------- */
+
+static const char *const VARIANT_COLOR[] = {"#1f5fbf", "#d2452b", "#2a9d4b",
+                                            "#8e44ad"};
+
+static svg_style variant_style(size_t var, gp_zhao_variant def)
+{
+    svg_style s;
+    static char labels[8][96];
+    size_t slot = var < 8 ? var : 7;
+    snprintf(labels[slot], sizeof labels[slot], "predicted, %s%s",
+             gp_zhao_variant_name((gp_zhao_variant)var),
+             var == (size_t)def ? " (default)" : "");
+    s.color = VARIANT_COLOR[var % (sizeof VARIANT_COLOR / sizeof *VARIANT_COLOR)];
+    s.dash = var == (size_t)def ? SVG_DASHED : SVG_DOTTED;
+    s.width = var == (size_t)def ? 1.8 : 2.2;
+    s.label = labels[slot];
+    return s;
+}
+
+#define NOTE                                                                   \
+    "Grey dotted verticals: the model's gait events\n"                        \
+    "(right toe-off, right heel strike, left toe-off).\n"                     \
+    "Model hip angle = thigh from vertical; measured =\n"                     \
+    "thigh relative to pelvis (pelvis tilted ~10 deg)."
+#define NOTE_CLIPPED                                                           \
+    NOTE "\nDotted curves far outside the measured range are\n"               \
+         "clipped at the panel edges (see the tables)."
+
+static void span_of(const double *y, double *lo, double *hi)
+{
+    for (size_t k = 0; k < NS; k++)
+        if (isfinite(y[k])) {
+            *lo = fmin(*lo, y[k]);
+            *hi = fmax(*hi, y[k]);
+        }
+}
+
+static int write_figure(const condition *c, const char *path, gp_zhao_variant def,
+                        char *err)
+{
+    static double x[NS];
+    svg_panel panels[NVAR];
+    svg_series series[NVAR][2 + GP_ZHAO_VARIANT_COUNT];
+    svg_style legend[2 + GP_ZHAO_VARIANT_COUNT];
+    char titles[NVAR][96], ylabels[NVAR][64];
+    const svg_style meas_l = {"#000000", SVG_SOLID, 1.6,
+                              "measured, left side (left cycle)"};
+    const svg_style meas_r = {"#a8a8a8", SVG_SOLID, 1.2,
+                              "measured, right side (its own cycle)"};
+    const gp_gait_events *ev = &c->run[def].events;
+    double vlines[3] = {100.0 * ev->right_toe_off, 100.0 * ev->right_heel_strike,
+                        100.0 * ev->left_toe_off};
+    char title[256], subtitle[256];
+    size_t ns = 0;
+    int clipped = 0;
+
+    for (size_t k = 0; k < NS; k++)
+        x[k] = (double)k;
+    legend[0] = meas_l;
+    legend[1] = meas_r;
+    for (size_t var = 0; var < NVARIANT; var++)
+        legend[2 + var] = variant_style(var, def);
+    for (size_t v = 0; v < NVAR; v++) {
+        ns = 0;
+        /* The y range follows the measured curves and the default; another
+         * variant counts only if it stays within twice that span (else it
+         * is clipped at the panel's edges, and the legend says so). */
+        double lo = INFINITY, hi = -INFINITY;
+        span_of(c->meas[0][v], &lo, &hi);
+        span_of(c->meas[1][v], &lo, &hi);
+        span_of(c->run[def].pred[0][v], &lo, &hi);
+        series[v][ns++] = (svg_series){x, c->meas[1][v], NS, meas_r, 0};
+        series[v][ns++] = (svg_series){x, c->meas[0][v], NS, meas_l, 0};
+        /* draw the default last, on top */
+        for (size_t var = 0; var < NVARIANT; var++)
+            if (var != (size_t)def) {
+                double vlo = lo, vhi = hi;
+                span_of(c->run[var].pred[0][v], &vlo, &vhi);
+                int clip = (vhi - vlo) > 2.0 * (hi - lo);
+                clipped |= clip;
+                series[v][ns++] = (svg_series){x, c->run[var].pred[0][v], NS,
+                                               legend[2 + var], clip};
+            }
+        series[v][ns++] = (svg_series){x, c->run[def].pred[0][v], NS,
+                                       legend[2 + (size_t)def], 0};
+        snprintf(titles[v], sizeof titles[v], "%s", VARS[v].title);
+        snprintf(ylabels[v], sizeof ylabels[v], "%s [%s]", VARS[v].title,
+                 VARS[v].unit);
+        panels[v] = (svg_panel){titles[v], "% gait cycle (left heel strike = 0)",
+                                ylabels[v], 0.0, 100.0, series[v], ns, vlines, 3};
+    }
+    snprintf(title, sizeof title,
+             "%s: Zhao 2026 (%s %s) vs Fukuchi 2018 WBDS", c->id,
+             GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION);
+    snprintf(subtitle, sizeof subtitle,
+             "subject %ld, %s: leg length %.3f m, body mass %.2f kg, cadence "
+             "%.2f steps/min (%.4f strides/s)",
+             c->subject, c->cond, c->leg_m, c->mass_kg, c->cadence_spm,
+             c->cadence_sps);
+    svg_figure fig = {title, subtitle, panels, NVAR, 2, legend,
+                      2 + NVARIANT,
+                      clipped ? NOTE_CLIPPED : NOTE};
+    return svg_write_figure(path, &fig, err, VD_ERR_LEN);
+}
+
+/* ---- validation.md ------------------------------------------------------- */
+
+static void md_escape_pipes(FILE *f, const char *s)
+{
+    for (; *s; s++) {
+        if (*s == '|')
+            fputs("\\|", f);
+        else
+            fputc(*s, f);
+    }
+}
+
+static void fmt_num(char *buf, size_t n, double v, int prec)
+{
+    if (!isfinite(v))
+        snprintf(buf, n, "n/a");
+    else
+        snprintf(buf, n, "%.*f", prec, fabs(v) < 0.5 * pow(10.0, -prec) ? 0.0 : v);
+}
+
+static int write_md(const char *path, const condition *c, size_t nc,
+                    const vd_json *meta, uint64_t meta_fnv, const char *h2a_note,
+                    gp_zhao_variant def, char *err)
+{
+    char tmp[4096];
+    if ((size_t)snprintf(tmp, sizeof tmp, "%s.tmp", path) >= sizeof tmp) {
+        vd_errorf(err, VD_ERR_LEN, "%s: path too long", path);
+        return -1;
+    }
+    FILE *f = fopen(tmp, "w");
+    if (f == NULL) {
+        vd_errorf(err, VD_ERR_LEN, "%s: cannot create: %s", tmp, strerror(errno));
+        return -1;
+    }
+    gp_zhao_options opt = gp_zhao_options_default();
+    const vd_json *src = vd_json_get(meta, "source_name");
+    const vd_json *lic = vd_json_get(meta, "licence");
+    const char *src_s = src && src->type == VD_JSON_STRING ? src->string : "(not given)";
+    const char *lic_s = lic && lic->type == VD_JSON_STRING ? lic->string : "(not given)";
+
+    fprintf(f, "# Validation against measured walking\n\n");
+    fprintf(f, "<!-- GENERATED FILE: written by `make validate` "
+               "(tests/validation/validate.c). Never edit it by hand; change "
+               "the program or the model and regenerate. -->\n\n");
+    fprintf(f, "Generated by `make validate` (`tests/validation/validate.c`); "
+               "never hand-edited. It carries no date on purpose: it depends "
+               "only on the model and the inputs listed below, so the same "
+               "model and data give the same bytes.\n\n");
+    fprintf(f, "- Model: `%s` version `%s` (Zhao et al., PLoS One 2026, "
+               "e0338041), every variant; options from "
+               "`gp_zhao_options_default()` except `samples` = %d: double "
+               "support %.2f of the cycle, default variant `%s`.\n",
+            GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, NS,
+            opt.double_support_fraction, gp_zhao_variant_name(def));
+    fprintf(f, "- Data: ");
+    md_escape_pipes(f, src_s);
+    fprintf(f, ".\n- Licence: ");
+    md_escape_pipes(f, lic_s);
+    fprintf(f, "\n- Input files (folder `shared/data/fukuchi2018_wbds/`, "
+               "FNV-1a 64-bit fingerprints): `meta.json` %016llx",
+            (unsigned long long)meta_fnv);
+    for (size_t i = 0; i < nc; i++)
+        fprintf(f, ", `%s` %016llx", c[i].file, (unsigned long long)c[i].fnv);
+    fprintf(f, "%s.\n\n", h2a_note);
+
+    fprintf(f, "## Method\n\n");
+    fprintf(f,
+            "For every condition in `meta.json` the subject's leg length and "
+            "body mass and the condition's cadence (steps/min, converted to "
+            "strides/s by `gp_steps_per_min_to_strides_per_s`) are the only "
+            "inputs. The model is run with %d samples over 0..100 %% of its "
+            "cycle, which starts at left heel strike.\n\n"
+            "The measured curves are mean cycles with **each side normalised "
+            "to its own heel strike**. The model's left side is compared as "
+            "is; its right side is shifted by half a cycle (right heel strike "
+            "is at 50 %% of the model's cycle, so right-cycle sample k is "
+            "model sample (k+50) mod 100) and then compared with the measured "
+            "right side. Model outputs are converted only by `gp_units.h` "
+            "(`gp_rad_to_deg`, `gp_moment_per_kg`, `gp_force_to_bw`); the "
+            "measured moments are already N·m/kg and the `*_BW` GRF columns "
+            "are used. Agreement is `gp_agreement_compute` over all %d "
+            "samples: RMSE, rRMSE = RMSE / (max − min of the measured curve) "
+            "(the paper's eq. 18), rRMSE after removing the mean difference, "
+            "and Pearson's ρ. *Bias* is mean(predicted − measured). *Best "
+            "lag* is a diagnostic: the circular delay of the prediction, in "
+            "%% of the cycle, that maximises ρ (positive: the prediction runs "
+            "early), with that ρ.\n\n",
+            NS, NS);
+    fprintf(f,
+            "**Hip angle convention.** The model's hip angle is the thigh's "
+            "angle from the vertical (its pelvis is upright); Fukuchi's is "
+            "the thigh relative to the pelvis, and the pelvis tilts forward "
+            "by roughly 10° in walking. The levels therefore differ by about "
+            "that tilt while the shapes can agree; the offset-removed rRMSE "
+            "column is the fairer measure of the hip angle.\n\n");
+
+    fprintf(f, "## Inputs\n\n");
+    fprintf(f, "| condition | subject | trial | treadmill speed [m/s] | leg "
+               "length [m] | body mass [kg] | height [m] | cadence "
+               "[steps/min] | cadence [strides/s] | model period [s] | "
+               "inputs cross-check |\n");
+    fprintf(f, "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---|\n");
+    for (size_t i = 0; i < nc; i++) {
+        char sp[32], ht[32];
+        fmt_num(sp, sizeof sp, c[i].speed_m_s, 2);
+        fmt_num(ht, sizeof ht, c[i].height_m, 3);
+        fprintf(f, "| %s | %ld | %s | %s | %.3f | %.2f | %s | %.3f | %.4f | "
+                   "%.4f | %s |\n",
+                c[i].id, c[i].subject, c[i].cond, sp, c[i].leg_m, c[i].mass_kg,
+                ht, c[i].cadence_spm, c[i].cadence_sps, c[i].run[def].period_s,
+                c[i].crosscheck);
+    }
+
+    fprintf(f, "\n## Summary\n\n");
+    fprintf(f, "Mean over %zu conditions × 2 sides, beside the paper's figures "
+               "(Zhao et al. 2026, Tables 2-4: mean over its 4 test subjects; "
+               "its measurement and processing differ from this data set).\n\n",
+            nc);
+    fprintf(f, "| variable | paper rRMSE %% | paper ρ |");
+    for (size_t var = 0; var < NVARIANT; var++) {
+        const char *n = gp_zhao_variant_name((gp_zhao_variant)var);
+        const char *d = var == (size_t)def ? " (default)" : "";
+        fprintf(f, " %s%s RMSE | %s%s rRMSE %% | %s%s rRMSE offset removed %% "
+                   "| %s%s ρ |",
+                n, d, n, d, n, d, n, d);
+    }
+    fprintf(f, "\n|---|---:|---:|");
+    for (size_t var = 0; var < NVARIANT; var++)
+        fprintf(f, "---:|---:|---:|---:|");
+    fprintf(f, "\n");
+    for (size_t v = 0; v < NVAR; v++) {
+        fprintf(f, "| %s [%s] | %.2f | %.2f |", VARS[v].title, VARS[v].unit,
+                VARS[v].paper_rrmse_pct, VARS[v].paper_rho);
+        for (size_t var = 0; var < NVARIANT; var++) {
+            summary s = summarize(c, nc, var, v);
+            fprintf(f, " %.3f | %.1f | %.1f | %.2f |", s.rmse, 100.0 * s.rrmse,
+                    100.0 * s.rrmse_off, s.rho);
+        }
+        fprintf(f, "\n");
+    }
+
+    fprintf(f, "\n## Cycle means of the total GRF\n\n");
+    fprintf(f, "Both feet summed over one period (samples 0..99 of the left "
+               "cycle; the measured right foot shifted by 50 samples into the "
+               "left cycle first), in body weights. Steady walking on a "
+               "treadmill at constant speed implies a vertical mean of 1 BW and "
+               "an AP mean of 0; the model's means are `mean_grf_vertical_N` and "
+               "`mean_grf_anterior_N` over M g, and a gap says where its phases "
+               "do not join.\n\n");
+    fprintf(f, "| condition | measured vertical [BW] | measured AP [BW] |");
+    for (size_t var = 0; var < NVARIANT; var++)
+        fprintf(f, " %s%s vertical [BW] | %s%s AP [BW] |",
+                gp_zhao_variant_name((gp_zhao_variant)var),
+                var == (size_t)def ? " (default)" : "",
+                gp_zhao_variant_name((gp_zhao_variant)var),
+                var == (size_t)def ? " (default)" : "");
+    fprintf(f, "\n|---|---:|---:|");
+    for (size_t var = 0; var < NVARIANT; var++)
+        fprintf(f, "---:|---:|");
+    fprintf(f, "\n");
+    for (size_t i = 0; i < nc; i++) {
+        fprintf(f, "| %s | %.3f | %.4f |", c[i].id, c[i].meas_mean_v_bw,
+                c[i].meas_mean_ap_bw);
+        for (size_t var = 0; var < NVARIANT; var++) {
+            char a[32], b[32];
+            fmt_num(a, sizeof a, c[i].run[var].mean_v_bw, 3);
+            fmt_num(b, sizeof b, c[i].run[var].mean_ap_bw, 4);
+            fprintf(f, " %s | %s |", a, b);
+        }
+        fprintf(f, "\n");
+    }
+
+    fprintf(f, "\n## Per variable, condition and side\n\n");
+    for (size_t v = 0; v < NVAR; v++) {
+        fprintf(f, "### %s [%s]\n\n", VARS[v].title, VARS[v].unit);
+        fprintf(f, "Paper: rRMSE %.2f %%, ρ %.2f.\n\n", VARS[v].paper_rrmse_pct,
+                VARS[v].paper_rho);
+        fprintf(f, "| condition | side | variant | RMSE [%s] | bias [%s] | "
+                   "rRMSE %% | rRMSE offset removed %% | ρ | best lag %% | ρ "
+                   "at best lag |\n",
+                VARS[v].unit, VARS[v].unit);
+        fprintf(f, "|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
+        for (size_t i = 0; i < nc; i++)
+            for (size_t s = 0; s < NSIDE; s++)
+                for (size_t var = 0; var < NVARIANT; var++) {
+                    const variant_run *r = &c[i].run[var];
+                    const gp_agreement *a = &r->ag[s][v];
+                    char n_note[32] = "";
+                    if (a->n != NS)
+                        snprintf(n_note, sizeof n_note, " (n = %zu)", a->n);
+                    fprintf(f, "| %s | %s | %s%s | %.3f | %.3f | %.1f | %.1f | "
+                               "%.2f%s | %+d | %.2f |\n",
+                            c[i].id, SIDE_NAME[s],
+                            gp_zhao_variant_name((gp_zhao_variant)var),
+                            var == (size_t)def ? " (default)" : "", a->rmse,
+                            a->mean_difference, 100.0 * a->rrmse,
+                            100.0 * a->rrmse_offset_removed, a->rho, n_note,
+                            r->best_lag[s][v], r->best_rho[s][v]);
+                }
+        fprintf(f, "\n");
+    }
+
+    fprintf(f, "## Figures\n\n");
+    fprintf(f, "Left side in the left cycle: measured (solid black), the "
+               "measured right side in its own cycle for the between-sides "
+               "spread (solid grey), predicted by the default variant "
+               "(dashed) and by the other variants (dotted).\n\n");
+    for (size_t i = 0; i < nc; i++)
+        fprintf(f, "- [%s](figures/%s.svg)\n", c[i].id, c[i].id);
+    fprintf(f, "\n");
+    for (size_t i = 0; i < nc; i++)
+        fprintf(f, "![%s](figures/%s.svg)\n\n", c[i].id, c[i].id);
+
+    int bad = ferror(f);
+    if (fclose(f) != 0 || bad) {
+        vd_errorf(err, VD_ERR_LEN, "%s: write error", tmp);
+        remove(tmp);
+        return -1;
+    }
+    if (rename(tmp, path) != 0) {
+        vd_errorf(err, VD_ERR_LEN, "%s: cannot rename to %s: %s", tmp, path,
+                  strerror(errno));
+        remove(tmp);
+        return -1;
+    }
+    return 0;
+}
+
+/* ---- main ---------------------------------------------------------------- */
+
+static int make_dir(const char *path, char *err)
+{
+    if (mkdir(path, 0777) != 0 && errno != EEXIST) {
+        vd_errorf(err, VD_ERR_LEN, "%s: cannot create directory: %s", path,
+                  strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+static void usage(void)
+{
+    fprintf(stderr, "usage: validate --data DIR --out DIR\n"
+                    "  reads DIR/meta.json and the CSVs it lists; writes "
+                    "OUT/validation.md and OUT/figures/<condition>.svg\n");
+    exit(2);
+}
+
+int main(int argc, char **argv)
+{
+    const char *data = NULL, *out = NULL;
+    char err[VD_ERR_LEN] = "";
+    char path[4096];
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--data") == 0 && i + 1 < argc)
+            data = argv[++i];
+        else if (strcmp(argv[i], "--out") == 0 && i + 1 < argc)
+            out = argv[++i];
+        else
+            usage();
+    }
+    if (data == NULL || out == NULL)
+        usage();
+    if (strlen(data) > 3000 || strlen(out) > 3000)
+        die("--data or --out path too long");
+
+    vd_json meta;
+    uint64_t meta_fnv = 0;
+    snprintf(path, sizeof path, "%s/meta.json", data);
+    if (vd_json_read(path, &meta, &meta_fnv, err, sizeof err) != 0)
+        die(err);
+    size_t nc = 0;
+    condition *c = read_meta(&meta, path, &nc, err);
+    if (c == NULL)
+        die(err);
+
+    /* optional cross-check of the inputs against the authors' table */
+    vd_table h2a;
+    char h2a_note[128] = "";
+    snprintf(path, sizeof path, "%s/subjects_speeds_cadence_h2a.csv", data);
+    if (vd_table_read(path, &h2a, err, sizeof err) == 0) {
+        snprintf(h2a_note, sizeof h2a_note,
+                 ", `subjects_speeds_cadence_h2a.csv` %016llx (cross-check only)",
+                 (unsigned long long)h2a.fnv1a);
+        for (size_t i = 0; i < nc; i++)
+            if (crosscheck(&c[i], &h2a, err) != 0)
+                die(err);
+        vd_table_free(&h2a);
+    } else {
+        fprintf(stderr, "validate: note: %s; inputs not cross-checked\n", err);
+        for (size_t i = 0; i < nc; i++)
+            snprintf(c[i].crosscheck, sizeof c[i].crosscheck, "not cross-checked");
+    }
+
+    size_t bytes = gp_zhao_result_bytes(NS);
+    void *storage = malloc(bytes);
+    if (storage == NULL)
+        die("out of memory");
+    gp_zhao_variant def = gp_zhao_options_default().variant;
+    if ((size_t)def >= NVARIANT)
+        die("gp_zhao_options_default() returns an unknown variant");
+    for (size_t var = 0; var < NVARIANT; var++)
+        if (gp_zhao_variant_name((gp_zhao_variant)var) == NULL) {
+            snprintf(err, sizeof err, "gp_zhao_variant_name(%zu) is NULL", var);
+            die(err);
+        }
+
+    for (size_t i = 0; i < nc; i++) {
+        if (read_measured(&c[i], data, err) != 0)
+            die(err);
+        for (size_t var = 0; var < NVARIANT; var++)
+            if (run_variant(&c[i], (gp_zhao_variant)var, storage, bytes, err) != 0)
+                die(err);
+    }
+    free(storage);
+
+    if (make_dir(out, err) != 0)
+        die(err);
+    snprintf(path, sizeof path, "%s/figures", out);
+    if (make_dir(path, err) != 0)
+        die(err);
+    for (size_t i = 0; i < nc; i++) {
+        snprintf(path, sizeof path, "%s/figures/%s.svg", out, c[i].id);
+        if (write_figure(&c[i], path, def, err) != 0)
+            die(err);
+    }
+    snprintf(path, sizeof path, "%s/validation.md", out);
+    if (write_md(path, c, nc, &meta, meta_fnv, h2a_note, def, err) != 0)
+        die(err);
+
+    print_summary(c, nc, def);
+    printf("wrote %s and %zu figures in %s/figures/\n", path, nc, out);
+    free(c);
+    vd_json_free(&meta);
+    return 0;
+}
