@@ -1,0 +1,71 @@
+/**
+ * @file gp_db.h
+ * @brief The prediction cache: SQLite, WAL, a pool of connections with
+ *        statements prepared once, schema migrations by PRAGMA
+ *        user_version, a row bound with least-recently-used eviction.
+ *
+ * The cache maps a key (gp_api_cache_key: canonical inputs, options and
+ * model version) to a stored response body. It is only a cache: callers
+ * treat every failure here as "miss, log it, count it" and serve the
+ * computed prediction anyway.
+ *
+ * Thread-safe: every call takes a connection from the pool for its
+ * duration (blocking while all are busy) and returns it. No global state.
+ * Error texts are written into caller-owned buffers.
+ */
+#ifndef GP_DB_H
+#define GP_DB_H
+
+#include <stddef.h>
+
+/** Newest schema version this build knows (PRAGMA user_version). */
+#define GP_DB_SCHEMA_VERSION 1
+
+typedef struct gp_db gp_db;
+
+typedef enum gp_db_status {
+    GP_DB_OK = 0,   /**< done (for get: a hit) */
+    GP_DB_MISS = 1, /**< get: no such key */
+    GP_DB_ERROR = 2 /**< SQLite failed; errbuf says why */
+} gp_db_status;
+
+typedef struct gp_db_config {
+    const char *path;        /**< database file; created if missing */
+    unsigned connections;    /**< pool size, >= 1 (one per worker thread) */
+    long long max_rows;      /**< evict least recently used beyond this; <= 0: no bound */
+    int busy_timeout_ms;     /**< wait this long for a lock before failing */
+} gp_db_config;
+
+/**
+ * Open (creating if needed) and migrate the database, and open the pool.
+ * On success *out owns everything; close it with gp_db_close. On failure
+ * *out is untouched and errbuf says what went wrong in one line (e.g. the
+ * path cannot be created, the file is not a database, its schema is newer).
+ */
+gp_db_status gp_db_open(const gp_db_config *cfg, gp_db **out, char *errbuf, size_t errlen);
+
+/** Close every connection (checkpointing the WAL). NULL is a no-op. */
+void gp_db_close(gp_db *db);
+
+/**
+ * Look a key up. GP_DB_OK: *body is a malloc'd copy (NUL-terminated, the
+ * caller frees it), *len its length, and the row counts as recently used.
+ * GP_DB_MISS: nothing written. GP_DB_ERROR: errbuf says why.
+ */
+gp_db_status gp_db_get(gp_db *db, const char *key, char **body, size_t *len, char *errbuf,
+                       size_t errlen);
+
+/**
+ * Store a body under a key (an existing row is kept: results are
+ * deterministic), then evict beyond max_rows. The body is copied.
+ */
+gp_db_status gp_db_put(gp_db *db, const char *key, const char *model_version,
+                       const char *body, size_t len, char *errbuf, size_t errlen);
+
+/** Rows in the cache as this process counts them (cheap; for metrics). */
+long long gp_db_rows(gp_db *db);
+
+/** Whether the database answers a query now (health checks). */
+gp_db_status gp_db_ping(gp_db *db, char *errbuf, size_t errlen);
+
+#endif /* GP_DB_H */

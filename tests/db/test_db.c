@@ -1,0 +1,219 @@
+/**
+ * @file test_db.c
+ * @brief The SQLite cache: hits and misses, persistence across reopen, LRU
+ *        eviction, concurrent writers, and refusal of files it must not use.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "gp_db.h"
+
+typedef struct fixture {
+    char dir[64];
+    char path[128];
+} fixture;
+
+static int setup(void **state)
+{
+    fixture *f = calloc(1, sizeof *f);
+    assert_non_null(f);
+    snprintf(f->dir, sizeof f->dir, "/tmp/gp_db_test.XXXXXX");
+    assert_non_null(mkdtemp(f->dir));
+    snprintf(f->path, sizeof f->path, "%s/cache.sqlite", f->dir);
+    *state = f;
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    fixture *f = *state;
+    char cmd[256];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", f->dir);
+    if (system(cmd) != 0)
+        return -1;
+    free(f);
+    return 0;
+}
+
+static gp_db *open_db(const char *path, unsigned conns, long long max_rows)
+{
+    gp_db_config cfg = {.path = path, .connections = conns, .max_rows = max_rows,
+                        .busy_timeout_ms = 5000};
+    gp_db *db = NULL;
+    char err[256] = "";
+    gp_db_status st = gp_db_open(&cfg, &db, err, sizeof err);
+    if (st != GP_DB_OK)
+        fprintf(stderr, "open: %s\n", err);
+    assert_int_equal(st, GP_DB_OK);
+    assert_non_null(db);
+    return db;
+}
+
+static void put(gp_db *db, const char *key, const char *body)
+{
+    char err[256];
+    assert_int_equal(gp_db_put(db, key, "1.0.0", body, strlen(body), err, sizeof err), GP_DB_OK);
+}
+
+static int has(gp_db *db, const char *key)
+{
+    char *body = NULL;
+    size_t len = 0;
+    char err[256];
+    gp_db_status st = gp_db_get(db, key, &body, &len, err, sizeof err);
+    assert_int_not_equal(st, GP_DB_ERROR);
+    free(body);
+    return st == GP_DB_OK;
+}
+
+static void test_miss_then_hit(void **state)
+{
+    fixture *f = *state;
+    gp_db *db = open_db(f->path, 2, 0);
+    char *body = NULL;
+    size_t len = 0;
+    char err[256];
+    assert_int_equal(gp_db_get(db, "k1", &body, &len, err, sizeof err), GP_DB_MISS);
+    assert_null(body);
+    put(db, "k1", "{\"x\":1}");
+    assert_int_equal(gp_db_get(db, "k1", &body, &len, err, sizeof err), GP_DB_OK);
+    assert_int_equal(len, 7);
+    assert_string_equal(body, "{\"x\":1}");
+    free(body);
+    put(db, "k1", "{\"x\":1}"); /* a repeat keeps one row */
+    assert_int_equal(gp_db_rows(db), 1);
+    assert_int_equal(gp_db_ping(db, err, sizeof err), GP_DB_OK);
+    gp_db_close(db);
+}
+
+static void test_survives_reopen(void **state)
+{
+    fixture *f = *state;
+    gp_db *db = open_db(f->path, 1, 0);
+    put(db, "persist", "body");
+    gp_db_close(db);
+    db = open_db(f->path, 3, 0);
+    assert_int_equal(gp_db_rows(db), 1);
+    assert_true(has(db, "persist"));
+    gp_db_close(db);
+}
+
+static void test_lru_eviction(void **state)
+{
+    fixture *f = *state;
+    gp_db *db = open_db(f->path, 1, 3);
+    put(db, "a", "1");
+    put(db, "b", "2");
+    put(db, "c", "3");
+    nanosleep(&(struct timespec){1, 100000000}, NULL); /* hits refresh last_used at most once a second */
+    assert_true(has(db, "a"));
+    put(db, "d", "4"); /* evicts b, the least recently used */
+    assert_int_equal(gp_db_rows(db), 3);
+    assert_true(has(db, "a"));
+    assert_false(has(db, "b"));
+    assert_true(has(db, "c"));
+    assert_true(has(db, "d"));
+    gp_db_close(db);
+}
+
+typedef struct worker_arg {
+    gp_db *db;
+    int id;
+    int failures;
+} worker_arg;
+
+static void *worker(void *p)
+{
+    worker_arg *w = p;
+    char key[32], err[256];
+    for (int i = 0; i < 50; i++) {
+        snprintf(key, sizeof key, "k%d", i % 10); /* all threads share keys */
+        if (gp_db_put(w->db, key, "1.0.0", "v", 1, err, sizeof err) != GP_DB_OK)
+            w->failures++;
+        char *body = NULL;
+        size_t len;
+        if (gp_db_get(w->db, key, &body, &len, err, sizeof err) != GP_DB_OK)
+            w->failures++;
+        free(body);
+    }
+    return NULL;
+}
+
+static void test_concurrent(void **state)
+{
+    fixture *f = *state;
+    gp_db *db = open_db(f->path, 4, 0);
+    pthread_t th[8];
+    worker_arg args[8];
+    for (int i = 0; i < 8; i++) {
+        args[i] = (worker_arg){db, i, 0};
+        assert_int_equal(pthread_create(&th[i], NULL, worker, &args[i]), 0);
+    }
+    for (int i = 0; i < 8; i++) {
+        pthread_join(th[i], NULL);
+        assert_int_equal(args[i].failures, 0);
+    }
+    assert_int_equal(gp_db_rows(db), 10);
+    gp_db_close(db);
+}
+
+static void test_refuses_bad_files(void **state)
+{
+    fixture *f = *state;
+    char err[256] = "";
+    gp_db *db = NULL;
+    gp_db_config cfg = {.path = "/nonexistent-dir/x/cache.sqlite", .connections = 1};
+    assert_int_equal(gp_db_open(&cfg, &db, err, sizeof err), GP_DB_ERROR);
+    assert_null(db);
+    assert_non_null(strstr(err, "/nonexistent-dir/x/cache.sqlite"));
+
+    /* not a database: refused, and left as it was */
+    FILE *fp = fopen(f->path, "w");
+    assert_non_null(fp);
+    fputs("this is not an SQLite database, and it is not ours to overwrite\n", fp);
+    fclose(fp);
+    cfg.path = f->path;
+    err[0] = '\0';
+    assert_int_equal(gp_db_open(&cfg, &db, err, sizeof err), GP_DB_ERROR);
+    assert_null(db);
+    assert_true(strlen(err) > 0);
+    fp = fopen(f->path, "r");
+    char line[128];
+    assert_non_null(fgets(line, sizeof line, fp));
+    fclose(fp);
+    assert_non_null(strstr(line, "not ours"));
+    unlink(f->path);
+
+    /* a schema newer than this build */
+    db = open_db(f->path, 1, 0);
+    gp_db_close(db);
+    char cmd[256];
+    snprintf(cmd, sizeof cmd, "sqlite3 '%s' 'PRAGMA user_version = 99'", f->path);
+    if (system(cmd) == 0) {
+        err[0] = '\0';
+        assert_int_equal(gp_db_open(&cfg, &db, err, sizeof err), GP_DB_ERROR);
+        assert_non_null(strstr(err, "schema version 99"));
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_miss_then_hit, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_survives_reopen, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_lru_eviction, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_concurrent, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_refuses_bad_files, setup, teardown),
+    };
+    return cmocka_run_group_tests_name("db", tests, NULL, NULL);
+}
