@@ -4,7 +4,7 @@
  *        Fukuchi et al. (2018) walking data set; writes docs/validation.md
  *        and docs/figures/<condition>.svg and prints a compact summary.
  *
- * Usage: validate --data DIR --out DIR
+ * Usage: validate --data DIR --out DIR [--dump DIR]
  *
  * DIR/meta.json lists the conditions (file, subject's leg length and body
  * mass, cadence); every input comes from there, nothing is typed in here.
@@ -101,9 +101,14 @@ typedef struct variant_run {
     double mean_v_bw, mean_ap_bw; /**< total GRF cycle means / (M g) */
     gp_gait_events events;
     double period_s;
-    /** max over variables of max |right (own cycle) - left| / measured range:
-     *  the model's right side should be its left shifted by half a cycle. */
+    /** max over variables and samples 0..99 of |right (own cycle) - left| /
+     *  measured range: the model's right side should be its left shifted by
+     *  half a cycle. */
     double asymmetry;
+    /** max over variables of |left[100] - left[0]| / measured range: the
+     *  cycle should close (sample 100 is the next left heel strike). */
+    double closure;
+    size_t closure_var;
 } variant_run;
 
 typedef struct condition {
@@ -390,6 +395,8 @@ static int run_variant(condition *c, gp_zhao_variant var, void *storage,
         }
     }
     r->asymmetry = 0.0;
+    r->closure = 0.0;
+    r->closure_var = 0;
     for (size_t v = 0; v < NVAR; v++) {
         double lo = INFINITY, hi = -INFINITY;
         for (size_t k = 0; k < NS; k++)
@@ -397,10 +404,15 @@ static int run_variant(condition *c, gp_zhao_variant var, void *storage,
                 lo = fmin(lo, c->meas[0][v][k]);
                 hi = fmax(hi, c->meas[0][v][k]);
             }
-        for (size_t k = 0; k < NS; k++) {
+        for (size_t k = 0; k < NP; k++) {
             double d = fabs(r->pred[1][v][k] - r->pred[0][v][k]) / (hi - lo);
             if (!(d <= r->asymmetry))
                 r->asymmetry = d; /* NaN propagates */
+        }
+        double d = fabs(r->pred[0][v][NP] - r->pred[0][v][0]) / (hi - lo);
+        if (!(d <= r->closure)) {
+            r->closure = d;
+            r->closure_var = v;
         }
     }
     r->mean_v_bw = gp_force_to_bw(res.mean_grf_vertical_N, c->mass_kg);
@@ -450,6 +462,16 @@ static int run_variant(condition *c, gp_zhao_variant var, void *storage,
     return 0;
 }
 
+/** A check value: "< 1e-9" below that (rounding noise, so the file does not
+ *  depend on the last bits of the arithmetic), else 2 significant digits. */
+static void fmt_check(char *buf, size_t n, double v)
+{
+    if (v < 1e-9)
+        snprintf(buf, n, "< 1e-9");
+    else
+        snprintf(buf, n, "%.2g", v);
+}
+
 /* ---- summaries ----------------------------------------------------------- */
 
 typedef struct summary {
@@ -481,7 +503,7 @@ static void print_summary(const condition *c, size_t nc, gp_zhao_variant def)
     printf("validate: %s %s against Fukuchi 2018 WBDS, %zu conditions x 2 sides\n",
            GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, nc);
     printf("mean rRMSE %% / rRMSE offset removed %% / rho (paper: rRMSE %% rho)\n");
-    printf("%-27s %13s", "variable", "paper rRMSE ρ");
+    printf("%-27s %14s", "variable", "paper rRMSE rho");
     for (size_t var = 0; var < NVARIANT; var++) {
         char h[64];
         snprintf(h, sizeof h, "%s%s", gp_zhao_variant_name((gp_zhao_variant)var),
@@ -499,6 +521,19 @@ static void print_summary(const condition *c, size_t nc, gp_zhao_variant def)
         }
         printf("\n");
     }
+    printf("model checks (fractions of the measured range): max |right(own "
+           "cycle) - left| over samples 0..99; max |sample 100 - sample 0|\n");
+    for (size_t var = 0; var < NVARIANT; var++)
+        for (size_t i = 0; i < nc; i++) {
+            const variant_run *r = &c[i].run[var];
+            char a[32], b[32];
+            fmt_check(a, sizeof a, r->asymmetry);
+            fmt_check(b, sizeof b, r->closure);
+            printf("  %-9s %-22s symmetry %-7s closure %-7s%s%s\n",
+                   gp_zhao_variant_name((gp_zhao_variant)var), c[i].id, a, b,
+                   r->closure >= 1e-9 ? " worst: " : "",
+                   r->closure >= 1e-9 ? VARS[r->closure_var].title : "");
+        }
     printf("total GRF cycle means [BW] vertical, AP: measured");
     for (size_t var = 0; var < NVARIANT; var++)
         printf(" | %s", gp_zhao_variant_name((gp_zhao_variant)var));
@@ -791,6 +826,27 @@ static int write_md(const char *path, const condition *c, size_t nc,
         fprintf(f, "\n");
     }
 
+    fprintf(f, "\n## Model checks\n\n");
+    fprintf(f, "Two properties the model must have whatever its accuracy, "
+               "as fractions of the measured curve's range (largest over the "
+               "seven variables): *symmetry*, the largest |right side in its "
+               "own cycle − left side| over samples 0..99 (0: the right side "
+               "is the left one shifted by half a cycle); *closure*, |sample "
+               "100 − sample 0| of the left side (0: the cycle closes; sample "
+               "100 is the next left heel strike).\n\n");
+    fprintf(f, "| condition | variant | symmetry | closure | worst closure |\n");
+    fprintf(f, "|---|---|---:|---:|---|\n");
+    for (size_t i = 0; i < nc; i++)
+        for (size_t var = 0; var < NVARIANT; var++) {
+            const variant_run *r = &c[i].run[var];
+            char a[32], b[32];
+            fmt_check(a, sizeof a, r->asymmetry);
+            fmt_check(b, sizeof b, r->closure);
+            fprintf(f, "| %s | %s | %s | %s | %s |\n", c[i].id,
+                    gp_zhao_variant_name((gp_zhao_variant)var), a, b,
+                    r->closure >= 1e-9 ? VARS[r->closure_var].title : "");
+        }
+
     fprintf(f, "\n## Per variable, condition and side\n\n");
     for (size_t v = 0; v < NVAR; v++) {
         fprintf(f, "### %s [%s]\n\n", VARS[v].title, VARS[v].unit);
@@ -847,6 +903,48 @@ static int write_md(const char *path, const condition *c, size_t nc,
     return 0;
 }
 
+/** --dump: one CSV per condition of measured and predicted curves, each side
+ *  in its own cycle, in the comparison units (for looking at the numbers). */
+static int write_dump(const condition *c, const char *dir, char *err)
+{
+    char path[4096];
+    if ((size_t)snprintf(path, sizeof path, "%s/%s_compared.csv", dir, c->id) >=
+        sizeof path) {
+        vd_errorf(err, VD_ERR_LEN, "%s: path too long", dir);
+        return -1;
+    }
+    FILE *f = fopen(path, "w");
+    if (f == NULL) {
+        vd_errorf(err, VD_ERR_LEN, "%s: cannot create: %s", path, strerror(errno));
+        return -1;
+    }
+    fprintf(f, "own_cycle_pct");
+    for (size_t s = 0; s < NSIDE; s++)
+        for (size_t v = 0; v < NVAR; v++) {
+            fprintf(f, ",%s_%s_measured", SIDE_NAME[s], VARS[v].column);
+            for (size_t var = 0; var < NVARIANT; var++)
+                fprintf(f, ",%s_%s_%s", SIDE_NAME[s], VARS[v].column,
+                        gp_zhao_variant_name((gp_zhao_variant)var));
+        }
+    fprintf(f, "\n");
+    for (size_t k = 0; k < NS; k++) {
+        fprintf(f, "%zu", k);
+        for (size_t s = 0; s < NSIDE; s++)
+            for (size_t v = 0; v < NVAR; v++) {
+                fprintf(f, ",%.6g", c->meas[s][v][k]);
+                for (size_t var = 0; var < NVARIANT; var++)
+                    fprintf(f, ",%.6g", c->run[var].pred[s][v][k]);
+            }
+        fprintf(f, "\n");
+    }
+    int bad = ferror(f);
+    if (fclose(f) != 0 || bad) {
+        vd_errorf(err, VD_ERR_LEN, "%s: write error", path);
+        return -1;
+    }
+    return 0;
+}
+
 /* ---- main ---------------------------------------------------------------- */
 
 static int make_dir(const char *path, char *err)
@@ -861,15 +959,17 @@ static int make_dir(const char *path, char *err)
 
 static void usage(void)
 {
-    fprintf(stderr, "usage: validate --data DIR --out DIR\n"
+    fprintf(stderr, "usage: validate --data DIR --out DIR [--dump DIR]\n"
                     "  reads DIR/meta.json and the CSVs it lists; writes "
-                    "OUT/validation.md and OUT/figures/<condition>.svg\n");
+                    "OUT/validation.md and OUT/figures/<condition>.svg;\n"
+                    "  --dump also writes <condition>_compared.csv (measured "
+                    "and predicted, each side in its own cycle)\n");
     exit(2);
 }
 
 int main(int argc, char **argv)
 {
-    const char *data = NULL, *out = NULL;
+    const char *data = NULL, *out = NULL, *dump = NULL;
     char err[VD_ERR_LEN] = "";
     char path[4096];
     for (int i = 1; i < argc; i++) {
@@ -877,12 +977,15 @@ int main(int argc, char **argv)
             data = argv[++i];
         else if (strcmp(argv[i], "--out") == 0 && i + 1 < argc)
             out = argv[++i];
+        else if (strcmp(argv[i], "--dump") == 0 && i + 1 < argc)
+            dump = argv[++i];
         else
             usage();
     }
     if (data == NULL || out == NULL)
         usage();
-    if (strlen(data) > 3000 || strlen(out) > 3000)
+    if (strlen(data) > 3000 || strlen(out) > 3000 ||
+        (dump != NULL && strlen(dump) > 3000))
         die("--data or --out path too long");
 
     vd_json meta;
@@ -944,6 +1047,13 @@ int main(int argc, char **argv)
         snprintf(path, sizeof path, "%s/figures/%s.svg", out, c[i].id);
         if (write_figure(&c[i], path, def, err) != 0)
             die(err);
+    }
+    if (dump != NULL) {
+        if (make_dir(dump, err) != 0)
+            die(err);
+        for (size_t i = 0; i < nc; i++)
+            if (write_dump(&c[i], dump, err) != 0)
+                die(err);
     }
     snprintf(path, sizeof path, "%s/validation.md", out);
     if (write_md(path, c, nc, &meta, meta_fnv, h2a_note, def, err) != 0)
