@@ -63,7 +63,7 @@ UNIT_EXTRA_OBJ := $(BUILD)/tests/unit/testutil.o
 
 $(BUILD)/tests/test_%: $(BUILD)/tests/unit/test_%.o $(UNIT_EXTRA_OBJ) $(CORE_LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $^ -o $@ -lcmocka $(LDLIBS_CORE)
+	$(CC) $(LDFLAGS) $^ -o $@ -lcmocka -pthread $(LDLIBS_CORE)
 
 unit-test: $(UNIT_BIN)
 	@tests/run_tests.sh $(UNIT_BIN)
