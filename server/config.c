@@ -1,0 +1,192 @@
+/**
+ * @file config.c
+ * @brief gaitpredictd's configuration: defaults, GAITPREDICT_* environment
+ *        variables, then command-line flags, from one table.
+ */
+#include <errno.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "gp_api.h"
+#include "gp_server.h"
+
+enum opt_kind { O_STRING, O_UINT, O_SIZE, O_LLONG, O_INT, O_LEVEL };
+
+static const struct opt {
+    const char *flag;
+    const char *env;
+    enum opt_kind kind;
+    size_t offset;
+    long long min, max;
+    const char *deflt;
+    const char *help;
+} OPTS[] = {
+    {"bind", "GAITPREDICT_BIND", O_STRING, offsetof(gp_server_config, bind), 0, 0,
+     "127.0.0.1", "address to listen on (IPv4 or IPv6 literal)"},
+    {"port", "GAITPREDICT_PORT", O_UINT, offsetof(gp_server_config, port), 0, 65535, "8080",
+     "TCP port; 0 picks a free one (logged at start)"},
+    {"db", "GAITPREDICT_DB", O_STRING, offsetof(gp_server_config, db_path), 0, 0,
+     "./gaitpredict-cache.sqlite", "SQLite cache file, created if missing"},
+    {"threads", "GAITPREDICT_THREADS", O_UINT, offsetof(gp_server_config, threads), 1, 256,
+     "number of CPUs", "worker threads (each with its own database connection)"},
+    {"max-body-bytes", "GAITPREDICT_MAX_BODY_BYTES", O_SIZE,
+     offsetof(gp_server_config, max_body_bytes), 64, 16 * 1024 * 1024, "16384",
+     "largest request body accepted; larger gets 413"},
+    {"max-connections", "GAITPREDICT_MAX_CONNECTIONS", O_UINT,
+     offsetof(gp_server_config, max_connections), 1, 100000, "1024",
+     "simultaneous client connections"},
+    {"cache-max-rows", "GAITPREDICT_CACHE_MAX_ROWS", O_LLONG,
+     offsetof(gp_server_config, cache_max_rows), 0, LLONG_MAX, "100000",
+     "cached predictions kept (least recently used evicted); 0 = no bound"},
+    {"busy-timeout-ms", "GAITPREDICT_BUSY_TIMEOUT_MS", O_INT,
+     offsetof(gp_server_config, busy_timeout_ms), 0, 600000, "2000",
+     "wait this long for a database lock before serving uncached"},
+    {"connection-timeout-s", "GAITPREDICT_CONNECTION_TIMEOUT_S", O_UINT,
+     offsetof(gp_server_config, connection_timeout_s), 1, 3600, "30",
+     "close connections idle this long"},
+    {"log-level", "GAITPREDICT_LOG_LEVEL", O_LEVEL, offsetof(gp_server_config, log_level), 0,
+     0, "info", "error | warn | info (one access line per request) | debug"},
+};
+#define NOPTS (sizeof OPTS / sizeof OPTS[0])
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: gaitpredictd [options]\n"
+            "\n"
+            "The gaitpredict HTTP/JSON daemon (API %s, model %s %s). Every option\n"
+            "can also be set by its environment variable; a flag wins over the\n"
+            "environment. Flags take --name VALUE or --name=VALUE.\n\n",
+            GP_API_VERSION, GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION);
+    for (size_t i = 0; i < NOPTS; i++)
+        fprintf(f, "  --%-22s %s\n  %-24s %s (default %s)\n", OPTS[i].flag, OPTS[i].env, "",
+                OPTS[i].help, OPTS[i].deflt);
+    fprintf(f, "  --%-22s this text\n  --%-22s print versions\n\n"
+               "SIGTERM or SIGINT: stop accepting, finish requests in flight, close the\n"
+               "database, exit 0. Start-up errors exit 1 with one line on stderr.\n",
+            "help", "version");
+}
+
+static int set_value(const struct opt *o, const char *value, const char *source,
+                     gp_server_config *cfg)
+{
+    char *base = (char *)cfg + o->offset;
+    if (o->kind == O_STRING) {
+        if (value[0] == '\0') {
+            fprintf(stderr, "gaitpredictd: %s must not be empty\n", source);
+            return 0;
+        }
+        memcpy(base, &value, sizeof value);
+        return 1;
+    }
+    if (o->kind == O_LEVEL) {
+        int lv = gp_log_level_from_name(value);
+        if (lv < 0) {
+            fprintf(stderr, "gaitpredictd: %s must be error, warn, info or debug (got '%s')\n",
+                    source, value);
+            return 0;
+        }
+        memcpy(base, &lv, sizeof lv);
+        return 1;
+    }
+    char *end;
+    errno = 0;
+    long long v = strtoll(value, &end, 10);
+    if (value[0] == '\0' || *end != '\0' || errno != 0 || v < o->min || v > o->max) {
+        fprintf(stderr, "gaitpredictd: %s must be an integer between %lld and %lld (got '%s')\n",
+                source, o->min, o->max, value);
+        return 0;
+    }
+    switch (o->kind) {
+    case O_UINT: {
+        unsigned u = (unsigned)v;
+        memcpy(base, &u, sizeof u);
+        break;
+    }
+    case O_SIZE: {
+        size_t z = (size_t)v;
+        memcpy(base, &z, sizeof z);
+        break;
+    }
+    case O_INT: {
+        int i = (int)v;
+        memcpy(base, &i, sizeof i);
+        break;
+    }
+    default:
+        memcpy(base, &v, sizeof v);
+        break;
+    }
+    return 1;
+}
+
+enum gp_config_result gp_config_parse(int argc, char **argv, gp_server_config *cfg)
+{
+    long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+    *cfg = (gp_server_config){
+        .bind = "127.0.0.1",
+        .port = 8080,
+        .db_path = "./gaitpredict-cache.sqlite",
+        .threads = ncpu > 0 ? (unsigned)(ncpu < 64 ? ncpu : 64) : 2,
+        .max_body_bytes = 16384,
+        .max_connections = 1024,
+        .cache_max_rows = 100000,
+        .busy_timeout_ms = 2000,
+        .connection_timeout_s = 30,
+        .log_level = GP_LOG_INFO,
+        .key_model_version = GP_ZHAO_MODEL_VERSION,
+    };
+    for (size_t i = 0; i < NOPTS; i++) {
+        const char *v = getenv(OPTS[i].env);
+        if (v != NULL && !set_value(&OPTS[i], v, OPTS[i].env, cfg))
+            return GP_CONFIG_ERROR;
+    }
+    /* Hidden, test-only: not in --help (docs/api.md mentions it). */
+    const char *tv = getenv("GAITPREDICT_TEST_MODEL_VERSION");
+    if (tv != NULL && tv[0] != '\0')
+        cfg->key_model_version = tv;
+
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            return GP_CONFIG_EXIT_OK;
+        }
+        if (strcmp(a, "--version") == 0) {
+            printf("gaitpredictd %s (api %s, model %s %s)\n", GP_SERVICE_VERSION, GP_API_VERSION,
+                   GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION);
+            return GP_CONFIG_EXIT_OK;
+        }
+        if (strncmp(a, "--", 2) != 0) {
+            fprintf(stderr, "gaitpredictd: unexpected argument '%s' (see --help)\n", a);
+            return GP_CONFIG_ERROR;
+        }
+        const char *name = a + 2, *eq = strchr(name, '=');
+        size_t nlen = eq != NULL ? (size_t)(eq - name) : strlen(name);
+        const struct opt *o = NULL;
+        for (size_t k = 0; k < NOPTS; k++)
+            if (strlen(OPTS[k].flag) == nlen && strncmp(OPTS[k].flag, name, nlen) == 0)
+                o = &OPTS[k];
+        if (o == NULL) {
+            fprintf(stderr, "gaitpredictd: unknown option '%s' (see --help)\n", a);
+            return GP_CONFIG_ERROR;
+        }
+        const char *value;
+        if (eq != NULL) {
+            value = eq + 1;
+        } else if (i + 1 < argc) {
+            value = argv[++i];
+        } else {
+            fprintf(stderr, "gaitpredictd: option '%s' needs a value (see --help)\n", a);
+            return GP_CONFIG_ERROR;
+        }
+        char source[64];
+        snprintf(source, sizeof source, "--%s", o->flag);
+        if (!set_value(o, value, source, cfg))
+            return GP_CONFIG_ERROR;
+    }
+    return GP_CONFIG_OK;
+}

@@ -1,0 +1,154 @@
+/**
+ * @file gp_server.h
+ * @brief The daemon's internals: configuration, logging, metrics, and the
+ *        per-request state the libmicrohttpd callbacks share.
+ *
+ * Everything mutable lives in one gp_server owned by main(); the callbacks
+ * get it as their closure. Counters are atomics; nothing is global.
+ */
+#ifndef GP_SERVER_H
+#define GP_SERVER_H
+
+#include <stdatomic.h>
+#include <stddef.h>
+#include <time.h>
+
+#include <microhttpd.h>
+
+#include "gp_db.h"
+
+/* ---- configuration ------------------------------------------------------ */
+
+enum gp_log_level { GP_LOG_ERROR = 0, GP_LOG_WARN, GP_LOG_INFO, GP_LOG_DEBUG };
+
+typedef struct gp_server_config {
+    const char *bind;            /**< IPv4 or IPv6 address literal */
+    unsigned port;               /**< 0: any free port (logged at start) */
+    const char *db_path;
+    unsigned threads;            /**< MHD thread pool size = DB pool size */
+    size_t max_body_bytes;
+    unsigned max_connections;
+    long long cache_max_rows;
+    int busy_timeout_ms;
+    unsigned connection_timeout_s;
+    int log_level;
+    /** Test-only (GAITPREDICT_TEST_MODEL_VERSION): the model version used
+     *  in cache keys, to prove a version change misses. */
+    const char *key_model_version;
+} gp_server_config;
+
+/** Outcome of parsing argv and the environment. */
+enum gp_config_result { GP_CONFIG_OK, GP_CONFIG_EXIT_OK, GP_CONFIG_ERROR };
+
+/**
+ * Defaults, then GAITPREDICT_* environment variables, then flags (which
+ * win). --help/--version print and return GP_CONFIG_EXIT_OK; a bad value
+ * prints one line to stderr and returns GP_CONFIG_ERROR. Strings in *cfg
+ * point into argv, the environment or static storage.
+ */
+enum gp_config_result gp_config_parse(int argc, char **argv, gp_server_config *cfg);
+
+/* ---- metrics ------------------------------------------------------------ */
+
+/** Route ids (gp_routes' order); GP_ROUTE_OTHER for unmatched paths. */
+enum gp_route_id {
+    GP_ROUTE_PREDICTIONS = 0,
+    GP_ROUTE_HEALTH,
+    GP_ROUTE_VERSION,
+    GP_ROUTE_OPENAPI,
+    GP_ROUTE_METRICS,
+    GP_ROUTE_OTHER,
+    GP_ROUTE_COUNT
+};
+
+#define GP_METRIC_STATUSES 14 /* see metrics.c STATUSES */
+#define GP_METRIC_BUCKETS 13
+
+typedef struct gp_metrics {
+    atomic_ullong requests[GP_ROUTE_COUNT][GP_METRIC_STATUSES];
+    atomic_ullong latency_bucket[GP_METRIC_BUCKETS]; /**< cumulative at render */
+    atomic_ullong latency_count;
+    atomic_ullong latency_sum_us;
+    atomic_ullong cache_hits, cache_misses, cache_errors, not_modified;
+} gp_metrics;
+
+/* ---- the server --------------------------------------------------------- */
+
+typedef struct gp_server {
+    const gp_server_config *cfg;
+    gp_db *db;
+    gp_metrics metrics;
+    atomic_int inflight; /**< requests between first callback and completion */
+    struct timespec started;
+} gp_server;
+
+/** State of one request, from the URI callback to the completed callback. */
+typedef struct gp_req {
+    struct timespec start;
+    char path[128];      /**< without the query string (never logged) */
+    char method[16];
+    int route;           /**< enum gp_route_id */
+    int dispatched;      /**< the access handler has seen the headers */
+    int status;          /**< HTTP status queued, 0 if none */
+    const char *cache;   /**< "hit", "miss", "error", "-" */
+    char *body;
+    size_t body_len, body_cap;
+    int too_large;
+} gp_req;
+
+/* ---- logging (log.c) ---------------------------------------------------- */
+
+/** One line "<time> level=<l> <message>" to stderr if level is enabled. */
+void gp_log(const gp_server *s, int level, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+/** Parse "error" | "warn" | "info" | "debug"; -1 if unknown. */
+int gp_log_level_from_name(const char *name);
+
+/* ---- metrics (metrics.c) ------------------------------------------------ */
+
+/** Count one finished request. */
+void gp_metrics_record(gp_metrics *m, int route, int status, double seconds);
+
+/** Prometheus text format; malloc'd, the caller frees; NULL on OOM. */
+char *gp_metrics_render(const gp_server *s, size_t *len);
+
+/** Route label for metrics. */
+const char *gp_route_label(int route);
+
+/* ---- HTTP (http.c) and handlers (handlers.c) ---------------------------- */
+
+/** The libmicrohttpd access handler; cls is the gp_server. */
+enum MHD_Result gp_http_access(void *cls, struct MHD_Connection *conn, const char *url,
+                               const char *method, const char *version,
+                               const char *upload_data, size_t *upload_data_size,
+                               void **req_cls);
+/** URI callback: allocates the gp_req before headers are parsed. */
+void *gp_http_uri_log(void *cls, const char *uri, struct MHD_Connection *conn);
+/** Completed callback: access log line, metrics, frees the gp_req. */
+void gp_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
+                       enum MHD_RequestTerminationCode toe);
+
+/** Queue a response (takes ownership of a malloc'd body). */
+enum MHD_Result gp_http_respond(gp_req *r, struct MHD_Connection *conn, int status,
+                                const char *content_type, char *body, size_t len,
+                                const char *const *headers);
+/** Queue {"error":{...}}. */
+enum MHD_Result gp_http_error(gp_req *r, struct MHD_Connection *conn, int status,
+                              const char *code, const char *message);
+
+typedef enum MHD_Result (*gp_handler)(gp_server *s, gp_req *r, struct MHD_Connection *conn);
+
+/** One row of the routing table. */
+typedef struct gp_route {
+    const char *method;
+    const char *path;
+    int id;           /**< enum gp_route_id */
+    int has_body;     /**< the handler reads a request body */
+    gp_handler handler;
+} gp_route;
+
+/** The routing table, terminated by a row with path NULL. */
+extern const gp_route gp_routes[];
+
+#endif /* GP_SERVER_H */

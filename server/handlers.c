@@ -1,0 +1,218 @@
+/**
+ * @file handlers.c
+ * @brief The routing table and its endpoint handlers: predictions (POST
+ *        body, GET query; JSON or CSV; cache; ETag), health, version, the
+ *        OpenAPI document and the metrics.
+ *
+ * The cache never fails a prediction: a read or write error is logged,
+ * counted (gaitpredict_cache_errors_total) and the computed result served.
+ */
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gp_api.h"
+#include "gp_server.h"
+
+#define MAX_QUERY_FIELDS 32
+#define CACHE_CONTROL "public, max-age=86400"
+
+static enum MHD_Result api_error(gp_req *r, struct MHD_Connection *conn, const gp_api_error *e)
+{
+    size_t len = 0;
+    char *body = gp_api_error_json(e, &len);
+    if (body == NULL)
+        return MHD_NO;
+    return gp_http_respond(r, conn, e->http_status, "application/json", body, len, NULL);
+}
+
+static gp_api_format wanted_format(struct MHD_Connection *conn)
+{
+    const char *acc = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_ACCEPT);
+    if (acc != NULL && strstr(acc, "text/csv") != NULL && strstr(acc, "application/json") == NULL)
+        return GP_API_FORMAT_CSV;
+    return GP_API_FORMAT_JSON;
+}
+
+static enum MHD_Result predict(gp_server *s, gp_req *r, struct MHD_Connection *conn,
+                               const gp_api_request *req)
+{
+    gp_api_error e;
+    if (gp_api_validate(req, &e) != GP_OK)
+        return api_error(r, conn, &e);
+    gp_api_format fmt = wanted_format(conn);
+    const char *ctype =
+        fmt == GP_API_FORMAT_CSV ? "text/csv; charset=utf-8; header=present" : "application/json";
+    char key[512], etag[GP_API_ETAG_LEN];
+    if (gp_api_cache_key(req, fmt, s->cfg->key_model_version, key, sizeof key) != GP_OK)
+        return gp_http_error(r, conn, 500, "internal", "cache key too long");
+    gp_api_etag(key, etag, sizeof etag);
+
+    const char *inm = MHD_lookup_connection_value(conn, MHD_HEADER_KIND,
+                                                  MHD_HTTP_HEADER_IF_NONE_MATCH);
+    if (gp_api_etag_matches(inm, etag)) {
+        atomic_fetch_add(&s->metrics.not_modified, 1);
+        const char *const hdr[] = {MHD_HTTP_HEADER_ETAG, etag, MHD_HTTP_HEADER_CACHE_CONTROL,
+                                   CACHE_CONTROL, NULL};
+        return gp_http_respond(r, conn, 304, NULL, NULL, 0, hdr);
+    }
+
+    char dberr[256];
+    char *body = NULL;
+    size_t len = 0;
+    gp_db_status ds = gp_db_get(s->db, key, &body, &len, dberr, sizeof dberr);
+    if (ds == GP_DB_OK) {
+        atomic_fetch_add(&s->metrics.cache_hits, 1);
+        r->cache = "hit";
+        if (fmt == GP_API_FORMAT_JSON)
+            gp_api_mark_cached(body, len);
+        const char *const hdr[] = {MHD_HTTP_HEADER_ETAG, etag, MHD_HTTP_HEADER_CACHE_CONTROL,
+                                   CACHE_CONTROL, "X-Cache", "hit", NULL};
+        return gp_http_respond(r, conn, 200, ctype, body, len, hdr);
+    }
+    if (ds == GP_DB_ERROR) {
+        atomic_fetch_add(&s->metrics.cache_errors, 1);
+        gp_log(s, GP_LOG_WARN, "event=cache_error op=get %s", dberr);
+    }
+
+    atomic_fetch_add(&s->metrics.cache_misses, 1);
+    r->cache = ds == GP_DB_ERROR ? "error" : "miss";
+    if (gp_api_run(req, fmt, &body, &len, &e) != GP_OK) {
+        if (e.http_status >= 500)
+            gp_log(s, GP_LOG_ERROR, "event=predict_failed %s", e.message);
+        return api_error(r, conn, &e);
+    }
+    if (gp_db_put(s->db, key, s->cfg->key_model_version, body, len, dberr, sizeof dberr) !=
+        GP_DB_OK) {
+        atomic_fetch_add(&s->metrics.cache_errors, 1);
+        r->cache = "error";
+        gp_log(s, GP_LOG_WARN, "event=cache_error op=put %s", dberr);
+    }
+    const char *const hdr[] = {MHD_HTTP_HEADER_ETAG, etag, MHD_HTTP_HEADER_CACHE_CONTROL,
+                               CACHE_CONTROL, "X-Cache", "miss", NULL};
+    return gp_http_respond(r, conn, 200, ctype, body, len, hdr);
+}
+
+static enum MHD_Result h_predict_post(gp_server *s, gp_req *r, struct MHD_Connection *conn)
+{
+    if (MHD_get_connection_values(conn, MHD_GET_ARGUMENT_KIND, NULL, NULL) > 0)
+        return gp_http_error(r, conn, 422, "unknown_field",
+                             "POST takes its fields in the JSON body, not the query string");
+    gp_api_request req;
+    gp_api_error e;
+    const char *body = r->body != NULL ? r->body : "";
+    if (gp_api_parse_json(body, r->body_len, &req, &e) != GP_OK)
+        return api_error(r, conn, &e);
+    return predict(s, r, conn, &req);
+}
+
+typedef struct kv_collect {
+    gp_api_kv kv[MAX_QUERY_FIELDS];
+    size_t n;
+    int overflow;
+} kv_collect;
+
+static enum MHD_Result collect_kv(void *cls, enum MHD_ValueKind kind, const char *key,
+                                  const char *value)
+{
+    kv_collect *c = cls;
+    (void)kind;
+    if (c->n == MAX_QUERY_FIELDS) {
+        c->overflow = 1;
+        return MHD_NO;
+    }
+    c->kv[c->n].key = key;
+    c->kv[c->n].value = value;
+    c->n++;
+    return MHD_YES;
+}
+
+static enum MHD_Result h_predict_get(gp_server *s, gp_req *r, struct MHD_Connection *conn)
+{
+    kv_collect c;
+    memset(&c, 0, sizeof c);
+    MHD_get_connection_values(conn, MHD_GET_ARGUMENT_KIND, collect_kv, &c);
+    if (c.overflow)
+        return gp_http_error(r, conn, 422, "too_many_fields", "too many query parameters");
+    gp_api_request req;
+    gp_api_error e;
+    if (gp_api_parse_kv(c.kv, c.n, &req, &e) != GP_OK)
+        return api_error(r, conn, &e);
+    return predict(s, r, conn, &req);
+}
+
+static enum MHD_Result h_health(gp_server *s, gp_req *r, struct MHD_Connection *conn)
+{
+    char dberr[256];
+    int ok = gp_db_ping(s->db, dberr, sizeof dberr) == GP_DB_OK;
+    if (!ok)
+        gp_log(s, GP_LOG_WARN, "event=health_db_error %s", dberr);
+    char *body = malloc(256);
+    if (body == NULL)
+        return MHD_NO;
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    int n = snprintf(body, 256,
+                     "{\"status\":\"%s\",\"database\":\"%s\",\"cache_rows\":%lld,"
+                     "\"uptime_s\":%lld}\n",
+                     ok ? "ok" : "degraded", ok ? "ok" : "unavailable", gp_db_rows(s->db),
+                     (long long)(now.tv_sec - s->started.tv_sec));
+    const char *const hdr[] = {MHD_HTTP_HEADER_CACHE_CONTROL, "no-store", NULL};
+    return gp_http_respond(r, conn, 200, "application/json", body, (size_t)n, hdr);
+}
+
+static enum MHD_Result h_version(gp_server *s, gp_req *r, struct MHD_Connection *conn)
+{
+    (void)s;
+    char *body = malloc(512);
+    if (body == NULL)
+        return MHD_NO;
+    int n = snprintf(body, 512,
+                     "{\"service\":\"gaitpredictd\",\"version\":\"%s\",\"api_version\":\"%s\","
+                     "\"model\":{\"name\":\"%s\",\"version\":\"%s\","
+                     "\"variants\":[\"pendulum\",\"literal\"]}}\n",
+                     GP_SERVICE_VERSION, GP_API_VERSION, GP_ZHAO_MODEL_NAME,
+                     GP_ZHAO_MODEL_VERSION);
+    return gp_http_respond(r, conn, 200, "application/json", body, (size_t)n, NULL);
+}
+
+static enum MHD_Result h_openapi(gp_server *s, gp_req *r, struct MHD_Connection *conn)
+{
+    (void)s;
+    size_t len;
+    const char *doc = gp_api_openapi(&len);
+    /* MHD never writes a PERSISTENT buffer; the cast only satisfies its API. */
+    struct MHD_Response *resp =
+        MHD_create_response_from_buffer(len, (void *)(uintptr_t)doc, MHD_RESPMEM_PERSISTENT);
+    if (resp == NULL)
+        return MHD_NO;
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, "application/json");
+    MHD_add_response_header(resp, "X-Content-Type-Options", "nosniff");
+    enum MHD_Result ret = MHD_queue_response(conn, 200, resp);
+    MHD_destroy_response(resp);
+    if (ret == MHD_YES)
+        r->status = 200;
+    return ret;
+}
+
+static enum MHD_Result h_metrics(gp_server *s, gp_req *r, struct MHD_Connection *conn)
+{
+    size_t len = 0;
+    char *body = gp_metrics_render(s, &len);
+    if (body == NULL)
+        return gp_http_error(r, conn, 503, "overloaded", "out of memory rendering metrics");
+    const char *const hdr[] = {MHD_HTTP_HEADER_CACHE_CONTROL, "no-store", NULL};
+    return gp_http_respond(r, conn, 200, "text/plain; version=0.0.4; charset=utf-8", body, len,
+                           hdr);
+}
+
+const gp_route gp_routes[] = {
+    {"POST", "/v1/predictions", GP_ROUTE_PREDICTIONS, 1, h_predict_post},
+    {"GET", "/v1/predictions", GP_ROUTE_PREDICTIONS, 0, h_predict_get},
+    {"GET", "/v1/health", GP_ROUTE_HEALTH, 0, h_health},
+    {"GET", "/v1/version", GP_ROUTE_VERSION, 0, h_version},
+    {"GET", "/v1/openapi.json", GP_ROUTE_OPENAPI, 0, h_openapi},
+    {"GET", "/metrics", GP_ROUTE_METRICS, 0, h_metrics},
+    {NULL, NULL, GP_ROUTE_OTHER, 0, NULL},
+};

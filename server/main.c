@@ -1,0 +1,160 @@
+/**
+ * @file main.c
+ * @brief gaitpredictd: configuration, the database, the listening socket,
+ *        libmicrohttpd's thread pool on epoll, and graceful shutdown.
+ *
+ * Signals: SIGTERM and SIGINT are blocked in every thread and taken with
+ * sigwait() here, so no handler runs asynchronously and nothing global is
+ * needed. On one, the daemon stops accepting (quiesce), lets requests in
+ * flight finish (up to SHUTDOWN_GRACE_S), stops MHD and closes the
+ * database.
+ */
+#include <arpa/inet.h>
+#include <errno.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "gp_api.h"
+#include "gp_server.h"
+
+#define SHUTDOWN_GRACE_S 10
+#define LISTEN_BACKLOG 1024
+
+static void mhd_log(void *cls, const char *fmt, va_list ap) __attribute__((format(printf, 2, 0)));
+static void mhd_log(void *cls, const char *fmt, va_list ap)
+{
+    char msg[512];
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    gp_log(cls, GP_LOG_WARN, "event=http_layer msg=\"%s\"", msg);
+}
+
+/** Bind and listen ourselves: clear errors, and port 0 reports its port. */
+static int open_listener(const gp_server_config *cfg, unsigned *port_out)
+{
+    struct sockaddr_storage ss;
+    socklen_t sl;
+    memset(&ss, 0, sizeof ss);
+    struct sockaddr_in *a4 = (struct sockaddr_in *)&ss;
+    struct sockaddr_in6 *a6 = (struct sockaddr_in6 *)&ss;
+    if (inet_pton(AF_INET, cfg->bind, &a4->sin_addr) == 1) {
+        a4->sin_family = AF_INET;
+        a4->sin_port = htons((uint16_t)cfg->port);
+        sl = sizeof *a4;
+    } else if (inet_pton(AF_INET6, cfg->bind, &a6->sin6_addr) == 1) {
+        a6->sin6_family = AF_INET6;
+        a6->sin6_port = htons((uint16_t)cfg->port);
+        sl = sizeof *a6;
+    } else {
+        fprintf(stderr, "gaitpredictd: --bind must be an IPv4 or IPv6 address (got '%s')\n",
+                cfg->bind);
+        return -1;
+    }
+    int fd = socket(ss.ss_family, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (fd < 0) {
+        fprintf(stderr, "gaitpredictd: cannot create a socket: %s\n", strerror(errno));
+        return -1;
+    }
+    int one = 1;
+    setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+    if (bind(fd, (struct sockaddr *)&ss, sl) != 0 || listen(fd, LISTEN_BACKLOG) != 0) {
+        int e = errno;
+        fprintf(stderr, "gaitpredictd: cannot listen on %s port %u: %s%s\n", cfg->bind,
+                cfg->port, strerror(e),
+                e == EADDRINUSE ? " (is another gaitpredictd running? try --port)" : "");
+        close(fd);
+        return -1;
+    }
+    getsockname(fd, (struct sockaddr *)&ss, &sl);
+    *port_out = ss.ss_family == AF_INET6 ? ntohs(a6->sin6_port) : ntohs(a4->sin_port);
+    return fd;
+}
+
+int main(int argc, char **argv)
+{
+    gp_server_config cfg;
+    switch (gp_config_parse(argc, argv, &cfg)) {
+    case GP_CONFIG_EXIT_OK: return 0;
+    case GP_CONFIG_ERROR: return 2;
+    default: break;
+    }
+
+    /* Block before any thread exists, so every thread inherits the mask. */
+    sigset_t sigs;
+    sigemptyset(&sigs);
+    sigaddset(&sigs, SIGTERM);
+    sigaddset(&sigs, SIGINT);
+    pthread_sigmask(SIG_BLOCK, &sigs, NULL);
+    signal(SIGPIPE, SIG_IGN);
+
+    static gp_server srv; /* large (counters); one per process, owned here */
+    srv.cfg = &cfg;
+    clock_gettime(CLOCK_MONOTONIC, &srv.started);
+
+    char err[512] = "";
+    gp_db_config dbc = {.path = cfg.db_path, .connections = cfg.threads,
+                        .max_rows = cfg.cache_max_rows, .busy_timeout_ms = cfg.busy_timeout_ms};
+    if (gp_db_open(&dbc, &srv.db, err, sizeof err) != GP_DB_OK) {
+        fprintf(stderr, "gaitpredictd: %s\n", err);
+        return 1;
+    }
+
+    unsigned port = 0;
+    int lfd = open_listener(&cfg, &port);
+    if (lfd < 0) {
+        gp_db_close(srv.db);
+        return 1;
+    }
+
+    unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_EPOLL | MHD_USE_ITC |
+                     MHD_USE_ERROR_LOG;
+    if (strchr(cfg.bind, ':') != NULL)
+        flags |= MHD_USE_IPv6;
+    unsigned per_thread = cfg.max_connections / cfg.threads;
+    struct MHD_Daemon *d = MHD_start_daemon(
+        flags, 0, NULL, NULL, gp_http_access, &srv,
+        MHD_OPTION_EXTERNAL_LOGGER, mhd_log, &srv, /* first, or MHD logs elsewhere */
+        MHD_OPTION_LISTEN_SOCKET, (MHD_socket)lfd,
+        MHD_OPTION_THREAD_POOL_SIZE, cfg.threads,
+        MHD_OPTION_CONNECTION_LIMIT, (per_thread ? per_thread : 1) * cfg.threads,
+        MHD_OPTION_CONNECTION_TIMEOUT, cfg.connection_timeout_s,
+        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)(64 * 1024),
+        MHD_OPTION_URI_LOG_CALLBACK, gp_http_uri_log, &srv,
+        MHD_OPTION_NOTIFY_COMPLETED, gp_http_completed, &srv,
+        MHD_OPTION_END);
+    if (d == NULL) {
+        fprintf(stderr, "gaitpredictd: cannot start the HTTP server on %s port %u\n", cfg.bind,
+                port);
+        close(lfd);
+        gp_db_close(srv.db);
+        return 1;
+    }
+    gp_log(&srv, GP_LOG_INFO,
+           "event=listening bind=%s port=%u db=%s threads=%u max_body_bytes=%zu "
+           "max_connections=%u cache_max_rows=%lld model=%s/%s cache_rows=%lld",
+           cfg.bind, port, cfg.db_path, cfg.threads, cfg.max_body_bytes, cfg.max_connections,
+           cfg.cache_max_rows, GP_ZHAO_MODEL_NAME, cfg.key_model_version, gp_db_rows(srv.db));
+
+    int sig = 0;
+    while (sigwait(&sigs, &sig) != 0)
+        ;
+    gp_log(&srv, GP_LOG_INFO, "event=shutdown signal=%s inflight=%d",
+           sig == SIGTERM ? "SIGTERM" : "SIGINT", atomic_load(&srv.inflight));
+
+    MHD_socket q = MHD_quiesce_daemon(d); /* no new connections from here */
+    if (q != MHD_INVALID_SOCKET)
+        close(q);
+    for (int i = 0; i < SHUTDOWN_GRACE_S * 100 && atomic_load(&srv.inflight) > 0; i++)
+        nanosleep(&(struct timespec){0, 10 * 1000 * 1000}, NULL);
+    if (atomic_load(&srv.inflight) > 0)
+        gp_log(&srv, GP_LOG_WARN, "event=shutdown_timeout inflight=%d",
+               atomic_load(&srv.inflight));
+    MHD_stop_daemon(d);
+    gp_db_close(srv.db);
+    gp_log(&srv, GP_LOG_INFO, "event=stopped");
+    return 0;
+}

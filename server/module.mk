@@ -1,0 +1,26 @@
+# server/: the libmicrohttpd daemon gaitpredictd, `make run`, daemon tests.
+SERVER_SRC := $(sort $(wildcard server/*.c))
+SERVER_OBJ := $(SERVER_SRC:%.c=$(BUILD)/%.o)
+SERVER_BIN := $(BUILD)/bin/gaitpredictd
+LDLIBS_SERVER := -lmicrohttpd $(LDLIBS_DB) $(LDLIBS_API)
+
+$(SERVER_OBJ): ALL_CFLAGS += -Iserver
+
+$(SERVER_BIN): $(SERVER_OBJ) $(API_LIB) $(DB_LIB) $(CORE_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ -o $@ $(LDLIBS_SERVER)
+
+all: $(SERVER_BIN)
+
+# Start the daemon on its embedded defaults (127.0.0.1:8080,
+# ./gaitpredict-cache.sqlite). exec: signals reach the daemon itself.
+run: $(SERVER_BIN)
+	exec $(SERVER_BIN)
+
+DAEMON_TESTS := $(sort $(wildcard tests/daemon/test_*.sh))
+.PHONY: daemon-test
+daemon-test: $(SERVER_BIN) $(CLI_BIN)
+	@GAITPREDICTD=$(SERVER_BIN) tests/run_tests.sh $(DAEMON_TESTS)
+
+TEST_TARGETS += daemon-test
+SAN_TEST_TARGETS += daemon-test
