@@ -231,16 +231,20 @@ static const double phase_nudge = 1e-12;
 
 static leg_role role_of(double u, double d)
 {
-    u += phase_nudge;
     if (u < d) return ROLE_LEADING;
     if (u < 0.5) return ROLE_STANCE;
     if (u < 0.5 + d) return ROLE_TRAILING;
     return ROLE_SWING;
 }
 
+/* Fraction of the cycle at x cycles, nudged so that a time that should
+ * fall on a phase boundary (e.g. t = T, where t f may round to 1 - 1 ulp)
+ * lands in the later phase. Used for phase decisions only; the angles are
+ * evaluated at the exact time. */
 static double cycle_fraction(double x)
 {
-    double u = x - floor(x);
+    double u = x + phase_nudge;
+    u -= floor(u);
     return u >= 1.0 ? 0.0 : u;
 }
 
@@ -281,7 +285,7 @@ static void state_compute(const gp_zhao_input *in, const gp_zhao_body *bodyp, do
     const double c = cycle_fraction(t_s * f);
     double u[2];
     u[0] = c;
-    u[1] = cycle_fraction(c + 0.5);
+    u[1] = cycle_fraction(c + 0.5 - phase_nudge);
     leg_role role[2];
     for (int i = 0; i < 2; i++) {
         gp_zhao_joint_angles(in, i, t_s, &s.hip[i], &s.knee[i]);
@@ -311,7 +315,7 @@ static void state_compute(const gp_zhao_input *in, const gp_zhao_body *bodyp, do
          * trailing foot; the leading foot lands where its rod reaches the
          * floor at its heel strike. Load moves linearly (Zhao section 2.5). */
         const int a = lead, b = 1 - lead;
-        const double tau = (u[a] + phase_nudge) / d;
+        const double tau = u[a] / d;
         const double tau_c = tau > 1.0 ? 1.0 : tau;
         const double t_hs = t_s - u[a] * T; /* leading heel strike */
         gp_zhao_angle ha_hs, kn;
