@@ -34,15 +34,25 @@
 
 /** Model variants (docs/model.md, "Variants"). */
 typedef enum gp_zhao_variant {
-    /** Default: GRF of each foot along its contact-to-hip line (inverted
-     *  pendulum), load moved continuously between the feet. */
+    /** GRF of each foot along its contact-to-hip line (inverted pendulum),
+     *  load moved continuously between the feet; stance leg a rigid rod. */
     GP_ZHAO_PENDULUM = 0,
     /** The printed paper as closely as physics allows. */
     GP_ZHAO_LITERAL = 1,
+    /** The default. Pendulum with the stance limb rolling on its
+     *  knee-ankle-foot roll-over shape (Hansen & Meier 2010): the hip rides
+     *  on the arc, the GRF acts at the centre of pressure under it and
+     *  points at the hip, the stance knee bends. */
+    GP_ZHAO_ROLLOVER = 2,
     GP_ZHAO_VARIANT_COUNT
 } gp_zhao_variant;
 
-/** Name of a variant ("pendulum", "literal"), or NULL if out of range. */
+/** Radius of the knee-ankle-foot roll-over shape / stature: Hansen AH,
+ *  Meier MR, Clin Biomech 2010;25:248-255 (about 17 % in children and
+ *  adults alike). */
+#define GP_ZHAO_ROLLOVER_RADIUS_PER_STATURE 0.17
+
+/** Name of a variant ("pendulum", "literal", "rollover"), or NULL. */
 const char *gp_zhao_variant_name(gp_zhao_variant v);
 /** Variant from its name; writes *out only on success (else GP_EVARIANT). */
 gp_status gp_zhao_variant_from_name(const char *name, gp_zhao_variant *out);
@@ -60,7 +70,7 @@ typedef struct gp_zhao_options {
     gp_zhao_variant variant;
 } gp_zhao_options;
 
-/** Defaults: 101 samples, 0.12 double support (the paper), pendulum. */
+/** Defaults: 101 samples, 0.12 double support (the paper), rollover. */
 gp_zhao_options gp_zhao_options_default(void);
 
 /** Accepted ranges (inclusive); docs/model.md justifies them. */
@@ -199,6 +209,12 @@ typedef struct gp_zhao_sample {
     /** COM acceleration of each body used: hat, L thigh, L shank, R thigh,
      *  R shank; x then y [m/s^2]. */
     double body_acc_m_s2[5][2];
+    /** Segment angles used (L thigh, L shank, R thigh, R shank): angle
+     *  from the downward vertical, rate, acceleration (a stance shank is
+     *  locked to its thigh in the literal and pendulum variants). */
+    double segment_angle[4][3];
+    /** Where each foot's GRF acts, relative to the hip [m] (x, y). */
+    double contact_from_hip_m[2][2];
 } gp_zhao_sample;
 
 /** The model's state at time t_s of the cycle. Writes only on success. */

@@ -60,6 +60,22 @@ static gp_zhao_angle fourier_angle(const fourier_row *row, double l_m,
 static const char *const variant_names[GP_ZHAO_VARIANT_COUNT] = {
     [GP_ZHAO_PENDULUM] = "pendulum",
     [GP_ZHAO_LITERAL] = "literal",
+    [GP_ZHAO_ROLLOVER] = "rollover",
+};
+
+/* What each variant does differently (docs/model.md, section 9). */
+typedef struct variant_props {
+    int lock_stance_knee;   /* a foot on the ground makes its leg one rod */
+    int grf_towards_hip;    /* each foot's GRF points from its contact to the hip */
+    int literal_split;      /* eq. 9 and corrected eq. 10 per foot */
+    int eq16_stance_knee;   /* eq. 16 as printed for the stance knee */
+    double rocker_per_stature; /* roll-over radius / stature; 0: contact at rod end */
+} variant_props;
+
+static const variant_props variant_table[GP_ZHAO_VARIANT_COUNT] = {
+    [GP_ZHAO_PENDULUM] = {1, 1, 0, 0, 0.0},
+    [GP_ZHAO_LITERAL] = {1, 0, 1, 1, 0.0},
+    [GP_ZHAO_ROLLOVER] = {0, 1, 0, 0, GP_ZHAO_ROLLOVER_RADIUS_PER_STATURE},
 };
 
 const char *gp_zhao_variant_name(gp_zhao_variant v)
@@ -95,7 +111,7 @@ const char *gp_gait_phase_name(gp_gait_phase p)
 
 gp_zhao_options gp_zhao_options_default(void)
 {
-    gp_zhao_options o = {101, 0.12, GP_ZHAO_PENDULUM};
+    gp_zhao_options o = {101, 0.12, GP_ZHAO_ROLLOVER};
     return o;
 }
 
@@ -259,24 +275,29 @@ static void smoothstep5(double tau, double *s, double *ds, double *dds)
     *dds = 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2);
 }
 
-/* Hip relative to the foot of a rod of length L standing at angle phi from
- * the vertical (the leg hanging from the hip points along e(phi), so the hip
- * is at -L e(phi) from the foot): x = -L sin phi, y = L cos phi. Exact
- * derivatives (MODEL-NOTES 5: d/dt of y is -L sin(phi) phi'). */
-static void rod_hip(double L, const gp_zhao_angle *a, double p[2], double v[2], double acc[2])
+/* Hip relative to where the stance limb meets the floor, for a limb whose
+ * thigh axis stands at angle phi from the vertical. Rod (R = 0): a rigid rod
+ * of length L, x = -L sin phi, y = L cos phi. Rocker (R > 0): the limb rolls
+ * without slipping on a circular arc of radius R centred on the thigh axis
+ * L - R from the hip, so x = -R (phi - phi_0) - (L - R) sin phi,
+ * y = R + (L - R) cos phi (phi_0, the angle at first contact, only shifts
+ * x). Exact derivatives (MODEL-NOTES 5: d/dt of y is -(L - R) sin(phi) phi'). */
+static void rod_hip(double L, double R, const gp_zhao_angle *a, double p[2], double v[2],
+                    double acc[2])
 {
     const double s = sin(a->value), c = cos(a->value), w = a->rate, al = a->accel;
-    p[0] = -L * s;
-    p[1] = L * c;
-    v[0] = -L * c * w;
-    v[1] = -L * s * w;
-    acc[0] = -L * (c * al - s * w * w);
-    acc[1] = -L * (s * al + c * w * w);
+    const double Le = L - R;
+    p[0] = -R * a->value - Le * s;
+    p[1] = R + Le * c;
+    v[0] = -R * w - Le * c * w;
+    v[1] = -Le * s * w;
+    acc[0] = -R * al - Le * (c * al - s * w * w);
+    acc[1] = -Le * (s * al + c * w * w);
 }
 
 /* The state at t_s, for validated inputs (cannot fail). */
 static void state_compute(const gp_zhao_input *in, const gp_zhao_body *bodyp, double d,
-                          double t_s, gp_zhao_state *out)
+                          double rocker_m, double t_s, gp_zhao_state *out)
 {
     const double f = in->cadence_strides_per_s, T = 1.0 / f;
     const double L = bodyp->rod_length_m;
@@ -303,7 +324,7 @@ static void state_compute(const gp_zhao_input *in, const gp_zhao_body *bodyp, do
          * hip's flexion angle (the literal reading, MODEL-NOTES 8). x is
          * measured from the stance foot. */
         const int k = s.stance[0] ? 0 : 1;
-        rod_hip(L, &s.hip[k], hp, hv, ha);
+        rod_hip(L, rocker_m, &s.hip[k], hp, hv, ha);
         s.load_share[k] = 1.0;
         s.leading = -1;
     } else {
@@ -323,10 +344,13 @@ static void state_compute(const gp_zhao_input *in, const gp_zhao_body *bodyp, do
         gp_zhao_joint_angles(in, a, t_hs, &ha_hs, &kn);
         gp_zhao_joint_angles(in, b, t_hs, &hb_hs, &kn);
         double pa[2], va[2], aa[2], pb[2], vb[2], ab[2];
-        rod_hip(L, &s.hip[a], pa, va, aa);
-        rod_hip(L, &s.hip[b], pb, vb, ab);
+        rod_hip(L, rocker_m, &s.hip[a], pa, va, aa);
+        rod_hip(L, rocker_m, &s.hip[b], pb, vb, ab);
         /* leading foot's x relative to the trailing foot */
-        const double step = L * (sin(ha_hs.value) - sin(hb_hs.value));
+        double p_hs_a[2], p_hs_b[2], unused_v[2], unused_a[2];
+        rod_hip(L, rocker_m, &ha_hs, p_hs_a, unused_v, unused_a);
+        rod_hip(L, rocker_m, &hb_hs, p_hs_b, unused_v, unused_a);
+        const double step = p_hs_b[0] - p_hs_a[0];
         double D[2] = {step + pa[0] - pb[0], pa[1] - pb[1]};
         double Dv[2] = {va[0] - vb[0], va[1] - vb[1]};
         double Da[2] = {aa[0] - ab[0], aa[1] - ab[1]};
@@ -365,7 +389,8 @@ gp_status gp_zhao_state_at(const gp_zhao_input *in, const gp_zhao_options *opt,
     gp_zhao_body body;
     if ((st = gp_zhao_body_from_input(in, &body)) != GP_OK)
         return st;
-    state_compute(in, &body, opt->double_support_fraction, t_s, out);
+    state_compute(in, &body, opt->double_support_fraction,
+                  variant_table[opt->variant].rocker_per_stature * body.height_m, t_s, out);
     return GP_OK;
 }
 
@@ -387,12 +412,13 @@ static gp_angle angle_of(const gp_zhao_angle *a)
  * Zhao section 2.6: theta_hip = phi_hip). Shank: theta = hip - knee
  * flexion (Zhao section 2.6: theta_knee = theta_hip - phi_knee), except on
  * the ground, where thigh and shank form one rigid rod (Zhao section 2.3:
- * "the standing leg is simplified as a rigid rod"). */
+ * "the standing leg is simplified as a rigid rod") unless the variant lets
+ * the stance knee bend (rollover). */
 static void leg_kinematics(const gp_zhao_body *b, const gp_zhao_state *st, int i,
-                           const gp_point *hip, leg_kin *k)
+                           int lock_stance_knee, const gp_point *hip, leg_kin *k)
 {
     k->thigh = angle_of(&st->hip[i]);
-    if (st->stance[i]) {
+    if (st->stance[i] && lock_stance_knee) {
         k->shank = k->thigh;
     } else {
         k->shank.theta_rad = st->hip[i].value - st->knee[i].value;
@@ -432,6 +458,7 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
         return GP_EINVAL;
     if ((int)variant < 0 || variant >= GP_ZHAO_VARIANT_COUNT)
         return GP_EVARIANT;
+    const variant_props *vp = &variant_table[variant];
     const double g = GP_GRAVITY_M_S2;
     const double m_leg = b->thigh_mass_kg + b->shank_mass_kg;
     const double m_tot = b->hat_mass_kg + 2.0 * m_leg;
@@ -444,8 +471,23 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
     leg_kin leg[2];
     double mom[2][2], acc[2][2][2];
     for (int i = 0; i < 2; i++) {
-        leg_kinematics(b, st, i, &hip, &leg[i]);
+        leg_kinematics(b, st, i, vp->lock_stance_knee, &hip, &leg[i]);
         leg_momentum_rate(&leg[i], mom[i], acc[i]);
+    }
+    /* Where each foot's force acts. Rod variants: at the rod's end. Rollover:
+     * the stance limb rolls on a circular arc of radius R = 0.17 H whose
+     * centre lies on the thigh's axis L - R from the hip (so that, upright,
+     * it touches the floor where the rod would); the centre of pressure is
+     * on the floor under that centre: (L - R) sin(phi) ahead of the hip. */
+    gp_vec2 contact[2];
+    for (int i = 0; i < 2; i++) {
+        if (vp->rocker_per_stature > 0.0) {
+            const double R = vp->rocker_per_stature * b->height_m;
+            contact[i].x = hip.pos_m.x + (b->rod_length_m - R) * sin(st->hip[i].value);
+            contact[i].y = 0.0;
+        } else {
+            contact[i] = leg[i].foot.pos_m;
+        }
     }
     /* Whole-body Newton equations (Zhao eq. 5-8, all bodies, feet
      * included): GRF = sum m (a + g) over the HAT point mass at the hip and
@@ -457,7 +499,7 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
     double fx[2] = {0.0, 0.0}, fy[2] = {0.0, 0.0};
     const double *w = st->load_share;
     const int dbl = st->stance[0] && st->stance[1];
-    if (variant == GP_ZHAO_PENDULUM) {
+    if (vp->grf_towards_hip) {
         /* DEPARTURE (MODEL-NOTES 6 and 8), the default. Vertical: each foot
          * carries its linear load share of the whole-body vertical force
          * (Zhao section 2.5's linear transfer, applied to the total so the
@@ -471,18 +513,21 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
             if (!st->stance[i])
                 continue;
             fy[i] = w[i] * newton[1];
-            fx[i] = -fy[i] * tan(st->hip[i].value);
+            if (vp->rocker_per_stature > 0.0)
+                fx[i] = fy[i] * (hip.pos_m.x - contact[i].x) / (hip.pos_m.y - contact[i].y);
+            else
+                fx[i] = -fy[i] * tan(st->hip[i].value);
         }
         const double fx_tot = fx[0] + fx[1];
         /* horizontal momentum rate of the legs relative to the hip */
         const double rel = mom[0][0] + mom[1][0] - 2.0 * m_leg * hip.acc_m_s2.x;
         hip.acc_m_s2.x = (fx_tot - rel) / m_tot;
         for (int i = 0; i < 2; i++) {
-            leg_kinematics(b, st, i, &hip, &leg[i]);
+            leg_kinematics(b, st, i, vp->lock_stance_knee, &hip, &leg[i]);
             leg_momentum_rate(&leg[i], mom[i], acc[i]);
         }
         newton[0] = b->hat_mass_kg * hip.acc_m_s2.x + mom[0][0] + mom[1][0];
-    } else if (dbl) {
+    } else if (vp->literal_split && dbl) {
         /* Literal: Zhao eq. 9 for the vertical force of each foot (trunk
          * inertia split half and half, weight moved linearly); eq. 10
          * DEPARTURE (MODEL-NOTES 6): as printed its two forces do not add
@@ -508,7 +553,7 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
      * with the Lagrangian). First with no couple at the ground. */
     double m_hip0[2], m_knee0[2];
     for (int i = 0; i < 2; i++) {
-        gp_load foot = {{fx[i], fy[i]}, 0.0, leg[i].foot.pos_m};
+        gp_load foot = {{fx[i], fy[i]}, 0.0, contact[i]};
         gp_load on_shank = gp_newton_euler(&leg[i].shank_seg, &leg[i].knee, &leg[i].shank, &foot);
         gp_load on_thigh_distal = {{-on_shank.force_N.x, -on_shank.force_N.y},
                                    -on_shank.moment_Nm, leg[i].knee.pos_m};
@@ -527,9 +572,13 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
     const double K = m_hip0[0] + m_hip0[1];
     for (int i = 0; i < 2; i++) {
         const double C = st->stance[i] ? w[i] * K : 0.0;
-        const double m_hip = m_hip0[i] - C, m_ank = C;
+        /* the ankle: the moment the (massless) foot applies to the shank at
+         * its end, from the ground force at the contact and the couple */
+        const gp_vec2 arm = {contact[i].x - leg[i].foot.pos_m.x, contact[i].y - leg[i].foot.pos_m.y};
+        const gp_vec2 force = {fx[i], fy[i]};
+        const double m_hip = m_hip0[i] - C, m_ank = C + gp_cross(arm, force);
         double m_knee = m_knee0[i] - C;
-        if (variant == GP_ZHAO_LITERAL && st->stance[i]) {
+        if (vp->eq16_stance_knee && st->stance[i]) {
             /* Zhao eq. 16 as printed (MODEL-NOTES 7: it weights the ankle by
              * l3/l1 and the hip by l2/l1, the reverse of interpolating along
              * the rod at the knee; kept verbatim in the literal variant). */
@@ -550,10 +599,19 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
     o.newton_y_N = newton[1];
     o.body_acc_m_s2[0][0] = hip.acc_m_s2.x;
     o.body_acc_m_s2[0][1] = hip.acc_m_s2.y;
-    for (int i = 0; i < 2; i++)
+    for (int i = 0; i < 2; i++) {
         for (int sgm = 0; sgm < 2; sgm++)
             for (int k = 0; k < 2; k++)
                 o.body_acc_m_s2[1 + 2 * i + sgm][k] = acc[i][sgm][k];
+        const gp_angle *sa[2] = {&leg[i].thigh, &leg[i].shank};
+        for (int sgm = 0; sgm < 2; sgm++) {
+            o.segment_angle[2 * i + sgm][0] = sa[sgm]->theta_rad;
+            o.segment_angle[2 * i + sgm][1] = sa[sgm]->omega_rad_s;
+            o.segment_angle[2 * i + sgm][2] = sa[sgm]->alpha_rad_s2;
+        }
+        o.contact_from_hip_m[i][0] = contact[i].x - hip.pos_m.x;
+        o.contact_from_hip_m[i][1] = contact[i].y - hip.pos_m.y;
+    }
     *out = o;
     return GP_OK;
 }
@@ -620,6 +678,7 @@ gp_status gp_zhao_predict(const gp_zhao_input *in, const gp_zhao_options *opt,
         return st;
     const size_t n = opt->samples;
     const double T = 1.0 / in->cadence_strides_per_s;
+    const double rocker_m = variant_table[opt->variant].rocker_per_stature * body.height_m;
     double sum_fy = 0.0, sum_fx = 0.0;
     for (size_t i = 0; i < n; i++) {
         const double c = (double)i / (double)(n - 1);
@@ -627,7 +686,7 @@ gp_status gp_zhao_predict(const gp_zhao_input *in, const gp_zhao_options *opt,
         gp_zhao_state s;
         gp_zhao_sample o;
         /* cannot fail: inputs validated above */
-        state_compute(in, &body, opt->double_support_fraction, t, &s);
+        state_compute(in, &body, opt->double_support_fraction, rocker_m, t, &s);
         gp_zhao_dynamics(&body, opt->variant, &s, &o);
         res->cycle_fraction[i] = c;
         res->time_s[i] = t;

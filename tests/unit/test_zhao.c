@@ -99,7 +99,7 @@ static void test_options_samples_variant_buffers(void **state)
     gp_zhao_options opt = gp_zhao_options_default();
     assert_int_equal(opt.samples, 101);
     TU_NEAR(opt.double_support_fraction, 0.12, 0.0);
-    assert_int_equal(opt.variant, GP_ZHAO_PENDULUM);
+    assert_int_equal(opt.variant, GP_ZHAO_ROLLOVER);
 
     gp_field_error fe;
     const size_t bad_n[] = {0, 1, 2, 100002};
@@ -118,6 +118,8 @@ static void test_options_samples_variant_buffers(void **state)
     assert_int_equal(v, GP_ZHAO_LITERAL);
     assert_int_equal(gp_zhao_variant_from_name("pendulum", &v), GP_OK);
     assert_int_equal(v, GP_ZHAO_PENDULUM);
+    assert_int_equal(gp_zhao_variant_from_name("rollover", &v), GP_OK);
+    assert_int_equal(v, GP_ZHAO_ROLLOVER);
     v = GP_ZHAO_LITERAL;
     assert_int_equal(gp_zhao_variant_from_name("Pendulum ", &v), GP_EVARIANT);
     assert_int_equal(v, GP_ZHAO_LITERAL); /* untouched on failure */
@@ -218,7 +220,7 @@ static void test_standing_still_leg_raised(void **state)
         TU_NEAR(o.ankle_plantarflexor_Nm[1], 0.0, 0.0);
         TU_NEAR(o.ankle_plantarflexor_Nm[0], m_hip, 1e-9);
         TU_NEAR(o.hip_extensor_Nm[0], m_hip, 1e-9); /* = -(-swing hip) */
-        if (v == GP_ZHAO_PENDULUM)
+        if (v != GP_ZHAO_LITERAL)
             TU_NEAR(o.knee_extensor_Nm[0], -m_hip, 1e-9);
         else /* eq. 16 as printed: M_a l3/l1 + M_h l2/l1, z-moments */
             TU_NEAR(o.knee_extensor_Nm[0],
@@ -534,15 +536,20 @@ static void test_lagrangian_equals_newton_euler(void **state)
             qd[1] = s.hip_vel_m_s[1];
             qdd[0] = o.body_acc_m_s2[0][0]; /* the HAT sits at the hip */
             qdd[1] = o.body_acc_m_s2[0][1];
+            for (int k = 0; k < 4; k++) {
+                q[2 + k] = o.segment_angle[k][0];
+                qd[2 + k] = o.segment_angle[k][1];
+                qdd[2 + k] = o.segment_angle[k][2];
+            }
+            /* the segment angles are the joint angles' (thigh = hip flexion,
+             * shank = hip - knee, or locked to the thigh in a rod) */
             for (int side = 0; side < 2; side++) {
                 const gp_zhao_angle *hp = &s.hip[side], *kn = &s.knee[side];
-                q[2 + 2 * side] = hp->value;
-                qd[2 + 2 * side] = hp->rate;
-                qdd[2 + 2 * side] = hp->accel;
-                const int locked = s.stance[side];
-                q[3 + 2 * side] = locked ? hp->value : hp->value - kn->value;
-                qd[3 + 2 * side] = locked ? hp->rate : hp->rate - kn->rate;
-                qdd[3 + 2 * side] = locked ? hp->accel : hp->accel - kn->accel;
+                TU_NEAR(q[2 + 2 * side], hp->value, 0.0);
+                TU_NEAR(qdd[2 + 2 * side], hp->accel, 0.0);
+                const double sh = q[3 + 2 * side];
+                assert_true(sh == hp->value || sh == hp->value - kn->value);
+                assert_true(v != GP_ZHAO_ROLLOVER || sh == hp->value - kn->value);
             }
             double Q[6];
             lag_Q(&c, q, qd, qdd, Q);
