@@ -82,7 +82,7 @@ validate: $(VALIDATE_BIN)
 BENCH_BIN := $(BUILD)/tests/bench_core
 $(BENCH_BIN): $(BUILD)/tests/bench/bench_core.o $(CORE_LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $^ -o $@ $(LDLIBS_CORE)
+	$(CC) $(LDFLAGS) $^ -o $@ -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc $(LDLIBS_CORE)
 
 bench: $(BENCH_BIN) $(BENCH_EXTRA)
 	$(BENCH_BIN)

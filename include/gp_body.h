@@ -77,6 +77,19 @@ typedef struct gp_point {
     gp_vec2 pos_m, vel_m_s, acc_m_s2;
 } gp_point;
 
+/** An angle with its sine and cosine, so several points on one segment
+ *  share one evaluation of sin and cos. */
+typedef struct gp_pose {
+    double theta_rad, omega_rad_s, alpha_rad_s2;
+    double sin_theta, cos_theta;
+} gp_pose;
+
+/** The pose of an angle (computes its sine and cosine). */
+gp_pose gp_pose_of(const gp_angle *angle);
+
+/** As gp_point_on_segment, for a pose whose sine and cosine are known. */
+gp_point gp_point_on_pose(const gp_point *proximal, const gp_pose *pose, double d_m);
+
 /** Unit vector e(theta) = (sin theta, -cos theta), proximal to distal. */
 gp_vec2 gp_segment_axis(double theta_rad);
 
@@ -115,5 +128,11 @@ typedef struct gp_load {
  */
 gp_load gp_newton_euler(const gp_segment *seg, const gp_point *proximal,
                         const gp_angle *angle, const gp_load *distal);
+
+/** As gp_newton_euler, given the segment's centre-of-mass kinematics
+ *  `com` (from gp_point_on_pose) and its angular acceleration. */
+gp_load gp_newton_euler_com(const gp_segment *seg, const gp_point *proximal,
+                            const gp_point *com, double alpha_rad_s2,
+                            const gp_load *distal);
 
 #endif /* GP_BODY_H */

@@ -37,22 +37,75 @@ static const fourier_row zhao_knee = {
     {0.468, 0.465, 0.311, -0.093},
     {0.0, 0.244 + 1.0 * GP_PI, -0.990 + 2.0 * GP_PI, 0.266 + 3.0 * GP_PI}};
 
-/* Zhao eq. 1 (left) and eq. 2 (right, + j*pi per harmonic), with the
- * leg length multiplying every coefficient (MODEL-NOTES 1: B_j is in rad/m
- * and eq. 2 multiplies by l; eq. 1 misprints it). Exact derivatives. */
-static gp_zhao_angle fourier_angle(const fourier_row *row, double l_m,
-                                   double f_hz, int side, double t_s)
+/* One Fourier row scaled for a subject: l B_j and the phases' sine and
+ * cosine, so evaluating it takes one sin/cos of the fundamental per instant
+ * (the higher harmonics follow by the multiple-angle identities). */
+typedef struct series_coeffs {
+    double b0;          /* l B_0 */
+    double bl[3];       /* l B_j, j = 1..3 */
+    double cphi[3], sphi[3];
+} series_coeffs;
+
+typedef struct angle_coeffs {
+    double omega;       /* 2 pi f [rad/s] */
+    series_coeffs hip, knee;
+} angle_coeffs;
+
+/* MODEL-NOTES 1: B_j is in rad/m and eq. 2 multiplies by l; eq. 1 misprints
+ * it. Every coefficient, B_0 included, is multiplied by the leg length. */
+static void series_init(series_coeffs *c, const fourier_row *row, double l_m)
 {
-    gp_zhao_angle a = {row->b[0] * l_m, 0.0, 0.0};
-    for (int j = 1; j <= 3; j++) {
-        const double w = 2.0 * GP_PI * (double)j * f_hz;
-        const double arg = w * t_s + row->phi[j] + (side ? (double)j * GP_PI : 0.0);
-        const double bl = row->b[j] * l_m;
-        a.value += bl * sin(arg);
-        a.rate += bl * w * cos(arg);
-        a.accel -= bl * w * w * sin(arg);
+    c->b0 = row->b[0] * l_m;
+    for (int j = 0; j < 3; j++) {
+        c->bl[j] = row->b[j + 1] * l_m;
+        c->cphi[j] = cos(row->phi[j + 1]);
+        c->sphi[j] = sin(row->phi[j + 1]);
     }
-    return a;
+}
+
+static void angle_coeffs_init(angle_coeffs *ac, const gp_zhao_input *in)
+{
+    ac->omega = 2.0 * GP_PI * in->cadence_strides_per_s;
+    series_init(&ac->hip, &zhao_hip, in->leg_length_m);
+    series_init(&ac->knee, &zhao_knee, in->leg_length_m);
+}
+
+/* Zhao eq. 1 (left) and eq. 2 (right: + j*pi on harmonic j, i.e. a factor
+ * (-1)^j), phi(t) = l (B_0 + sum_j B_j sin(2 pi j f t + phi_j)), with exact
+ * derivatives. sj, cj: sin and cos of j w t. */
+static void series_eval(const series_coeffs *c, double w, const double sj[3],
+                        const double cj[3], gp_zhao_angle out[2])
+{
+    double v[2] = {c->b0, c->b0}, r[2] = {0.0, 0.0}, a[2] = {0.0, 0.0};
+    for (int j = 0; j < 3; j++) {
+        const double wj = (double)(j + 1) * w;
+        const double sn = sj[j] * c->cphi[j] + cj[j] * c->sphi[j]; /* sin(jwt + phi_j) */
+        const double cs = cj[j] * c->cphi[j] - sj[j] * c->sphi[j]; /* cos(jwt + phi_j) */
+        const double sign = (j % 2 == 0) ? -1.0 : 1.0;              /* (-1)^(j+1) */
+        const double tv = c->bl[j] * sn, tr = c->bl[j] * wj * cs, ta = -c->bl[j] * wj * wj * sn;
+        v[0] += tv;
+        r[0] += tr;
+        a[0] += ta;
+        v[1] += sign * tv;
+        r[1] += sign * tr;
+        a[1] += sign * ta;
+    }
+    for (int k = 0; k < 2; k++) {
+        out[k].value = v[k];
+        out[k].rate = r[k];
+        out[k].accel = a[k];
+    }
+}
+
+static void angles_eval(const angle_coeffs *ac, double t_s, gp_zhao_angle hip[2],
+                        gp_zhao_angle knee[2])
+{
+    const double x = ac->omega * t_s;
+    const double s1 = sin(x), c1 = cos(x);
+    const double sj[3] = {s1, 2.0 * s1 * c1, s1 * (3.0 - 4.0 * s1 * s1)};
+    const double cj[3] = {c1, c1 * c1 - s1 * s1, c1 * (4.0 * c1 * c1 - 3.0)};
+    series_eval(&ac->hip, ac->omega, sj, cj, hip);
+    series_eval(&ac->knee, ac->omega, sj, cj, knee);
 }
 
 /* ---- names, defaults, validation --------------------------------------- */
@@ -229,8 +282,12 @@ gp_status gp_zhao_joint_angles(const gp_zhao_input *in, int side, double t_s,
         return GP_EINVAL;
     if (!isfinite(t_s) || !isfinite(in->leg_length_m) || !isfinite(in->cadence_strides_per_s))
         return GP_ENOTFINITE;
-    *hip = fourier_angle(&zhao_hip, in->leg_length_m, in->cadence_strides_per_s, side, t_s);
-    *knee = fourier_angle(&zhao_knee, in->leg_length_m, in->cadence_strides_per_s, side, t_s);
+    angle_coeffs ac;
+    angle_coeffs_init(&ac, in);
+    gp_zhao_angle h[2], k[2];
+    angles_eval(&ac, t_s, h, k);
+    *hip = h[side];
+    *knee = k[side];
     return GP_OK;
 }
 
@@ -282,10 +339,10 @@ static void smoothstep5(double tau, double *s, double *ds, double *dds)
  * L - R from the hip, so x = -R (phi - phi_0) - (L - R) sin phi,
  * y = R + (L - R) cos phi (phi_0, the angle at first contact, only shifts
  * x). Exact derivatives (MODEL-NOTES 5: d/dt of y is -(L - R) sin(phi) phi'). */
-static void rod_hip(double L, double R, const gp_zhao_angle *a, double p[2], double v[2],
-                    double acc[2])
+static void rod_hip(double L, double R, const gp_zhao_angle *a, double s, double c,
+                    double p[2], double v[2], double acc[2])
 {
-    const double s = sin(a->value), c = cos(a->value), w = a->rate, al = a->accel;
+    const double w = a->rate, al = a->accel;
     const double Le = L - R;
     p[0] = -R * a->value - Le * s;
     p[1] = R + Le * c;
@@ -295,63 +352,83 @@ static void rod_hip(double L, double R, const gp_zhao_angle *a, double p[2], dou
     acc[1] = -Le * (s * al + c * w * w);
 }
 
-/* The state at t_s, for validated inputs (cannot fail). */
-static void state_compute(const gp_zhao_input *in, const gp_zhao_body *bodyp, double d,
-                          double rocker_m, double t_s, gp_zhao_state *out)
+/* Everything a prediction needs that does not change from sample to
+ * sample, computed once per call (validated inputs). */
+typedef struct zhao_ctx {
+    angle_coeffs ac;
+    gp_zhao_body body;
+    const variant_props *vp;
+    double d, T, rocker_m;
+    double step_m; /* leading foot ahead of the trailing one at heel strike */
+} zhao_ctx;
+
+static void ctx_init(zhao_ctx *cx, const gp_zhao_input *in, const gp_zhao_options *opt,
+                     const gp_zhao_body *body)
 {
-    const double f = in->cadence_strides_per_s, T = 1.0 / f;
-    const double L = bodyp->rod_length_m;
+    angle_coeffs_init(&cx->ac, in);
+    cx->body = *body;
+    cx->vp = &variant_table[opt->variant];
+    cx->d = opt->double_support_fraction;
+    cx->T = 1.0 / in->cadence_strides_per_s;
+    cx->rocker_m = cx->vp->rocker_per_stature * body->height_m;
+    /* Left heel strike (t = 0): the left foot lands where its limb meets the
+     * floor, level in x with the hip placed from the right (trailing) foot.
+     * By symmetry the right foot lands the same step ahead at t = T/2. */
+    gp_zhao_angle h[2], k[2];
+    angles_eval(&cx->ac, 0.0, h, k);
+    double pa[2], pb[2], v[2], a[2];
+    rod_hip(body->rod_length_m, cx->rocker_m, &h[0], sin(h[0].value), cos(h[0].value), pa, v, a);
+    rod_hip(body->rod_length_m, cx->rocker_m, &h[1], sin(h[1].value), cos(h[1].value), pb, v, a);
+    cx->step_m = pb[0] - pa[0];
+}
+
+/* The state at t_s (cannot fail). hip_sc receives sin and cos of each hip
+ * angle, which the dynamics reuse for the thigh's axis. */
+static void state_compute(const zhao_ctx *cx, double t_s, gp_zhao_state *out,
+                          double hip_sc[2][2])
+{
+    const double T = cx->T, d = cx->d, L = cx->body.rod_length_m, R = cx->rocker_m;
     gp_zhao_state s;
     memset(&s, 0, sizeof s);
-    const double c = cycle_fraction(t_s * f);
+    angles_eval(&cx->ac, t_s, s.hip, s.knee);
+    const double c = cycle_fraction(t_s / T);
     double u[2];
     u[0] = c;
     u[1] = cycle_fraction(c + 0.5 - phase_nudge);
     leg_role role[2];
+    int lead = -1;
     for (int i = 0; i < 2; i++) {
-        gp_zhao_joint_angles(in, i, t_s, &s.hip[i], &s.knee[i]);
         role[i] = role_of(u[i], d);
         s.stance[i] = role[i] != ROLE_SWING;
-    }
-
-    int lead = -1;
-    for (int i = 0; i < 2; i++)
         if (role[i] == ROLE_LEADING)
             lead = i;
+        hip_sc[i][0] = sin(s.hip[i].value);
+        hip_sc[i][1] = cos(s.hip[i].value);
+    }
     double hp[2], hv[2], ha[2];
     if (lead < 0) {
-        /* Single support: the hip is placed by the stance rod at the stance
-         * hip's flexion angle (the literal reading, MODEL-NOTES 8). x is
-         * measured from the stance foot. */
+        /* Single support: the hip is placed by the stance limb at the
+         * stance hip's flexion angle (the literal reading, MODEL-NOTES 8). x
+         * is measured from the stance foot's first contact. */
         const int k = s.stance[0] ? 0 : 1;
-        rod_hip(L, rocker_m, &s.hip[k], hp, hv, ha);
+        rod_hip(L, R, &s.hip[k], hip_sc[k][0], hip_sc[k][1], hp, hv, ha);
         s.load_share[k] = 1.0;
         s.leading = -1;
     } else {
         /* Double support. DEPARTURE (MODEL-NOTES 8, phase hand-over): the
          * paper's two-rod chain cannot close with both angles prescribed;
-         * the hip moves from the trailing rod's placement to the leading
-         * rod's with a quintic blend s(tau), tau = u_lead / d, continuous in
+         * the hip moves from the trailing limb's placement to the leading
+         * limb's with a quintic blend s(tau), tau = u_lead / d, continuous in
          * position, velocity and acceleration at both ends. x from the
-         * trailing foot; the leading foot lands where its rod reaches the
+         * trailing foot; the leading foot lands where its limb meets the
          * floor at its heel strike. Load moves linearly (Zhao section 2.5). */
         const int a = lead, b = 1 - lead;
         const double tau = u[a] / d;
         const double tau_c = tau > 1.0 ? 1.0 : tau;
-        const double t_hs = t_s - u[a] * T; /* leading heel strike */
-        gp_zhao_angle ha_hs, kn;
-        gp_zhao_angle hb_hs;
-        gp_zhao_joint_angles(in, a, t_hs, &ha_hs, &kn);
-        gp_zhao_joint_angles(in, b, t_hs, &hb_hs, &kn);
         double pa[2], va[2], aa[2], pb[2], vb[2], ab[2];
-        rod_hip(L, rocker_m, &s.hip[a], pa, va, aa);
-        rod_hip(L, rocker_m, &s.hip[b], pb, vb, ab);
-        /* leading foot's x relative to the trailing foot */
-        double p_hs_a[2], p_hs_b[2], unused_v[2], unused_a[2];
-        rod_hip(L, rocker_m, &ha_hs, p_hs_a, unused_v, unused_a);
-        rod_hip(L, rocker_m, &hb_hs, p_hs_b, unused_v, unused_a);
-        const double step = p_hs_b[0] - p_hs_a[0];
-        double D[2] = {step + pa[0] - pb[0], pa[1] - pb[1]};
+        rod_hip(L, R, &s.hip[a], hip_sc[a][0], hip_sc[a][1], pa, va, aa);
+        rod_hip(L, R, &s.hip[b], hip_sc[b][0], hip_sc[b][1], pb, vb, ab);
+        double D[2] = {cx->step_m + pa[0] - pb[0], pa[1] - pb[1]};
         double Dv[2] = {va[0] - vb[0], va[1] - vb[1]};
         double Da[2] = {aa[0] - ab[0], aa[1] - ab[1]};
         double w, dw, ddw;
@@ -389,79 +466,76 @@ gp_status gp_zhao_state_at(const gp_zhao_input *in, const gp_zhao_options *opt,
     gp_zhao_body body;
     if ((st = gp_zhao_body_from_input(in, &body)) != GP_OK)
         return st;
-    state_compute(in, &body, opt->double_support_fraction,
-                  variant_table[opt->variant].rocker_per_stature * body.height_m, t_s, out);
+    zhao_ctx cx;
+    ctx_init(&cx, in, opt, &body);
+    double sc[2][2];
+    state_compute(&cx, t_s, out, sc);
     return GP_OK;
 }
 
 /* ---- dynamics ---------------------------------------------------------- */
 
+/* One leg's kinematics: its segments' poses, joints and centres of mass. */
 typedef struct leg_kin {
-    gp_angle thigh, shank;
-    gp_point hip, knee, foot; /* joint / end points */
-    gp_segment thigh_seg, shank_seg;
+    gp_pose thigh, shank;
+    gp_point hip, knee, foot;      /* joints and the shank's end */
+    gp_point thigh_com, shank_com;
 } leg_kin;
-
-static gp_angle angle_of(const gp_zhao_angle *a)
-{
-    gp_angle r = {a->value, a->rate, a->accel};
-    return r;
-}
 
 /* Segment angles of one leg. Thigh: theta = hip flexion (upright pelvis,
  * Zhao section 2.6: theta_hip = phi_hip). Shank: theta = hip - knee
  * flexion (Zhao section 2.6: theta_knee = theta_hip - phi_knee), except on
  * the ground, where thigh and shank form one rigid rod (Zhao section 2.3:
  * "the standing leg is simplified as a rigid rod") unless the variant lets
- * the stance knee bend (rollover). */
+ * the stance knee bend (rollover). hip_sc: sin, cos of the hip angle. */
 static void leg_kinematics(const gp_zhao_body *b, const gp_zhao_state *st, int i,
-                           int lock_stance_knee, const gp_point *hip, leg_kin *k)
+                           int lock_stance_knee, const double hip_sc[2],
+                           const gp_point *hip, leg_kin *k)
 {
-    k->thigh = angle_of(&st->hip[i]);
+    const gp_zhao_angle *h = &st->hip[i], *kn = &st->knee[i];
+    k->thigh = (gp_pose){h->value, h->rate, h->accel, hip_sc[0], hip_sc[1]};
     if (st->stance[i] && lock_stance_knee) {
         k->shank = k->thigh;
     } else {
-        k->shank.theta_rad = st->hip[i].value - st->knee[i].value;
-        k->shank.omega_rad_s = st->hip[i].rate - st->knee[i].rate;
-        k->shank.alpha_rad_s2 = st->hip[i].accel - st->knee[i].accel;
+        const gp_angle sh = {h->value - kn->value, h->rate - kn->rate, h->accel - kn->accel};
+        k->shank = gp_pose_of(&sh);
     }
-    k->thigh_seg.mass_kg = b->thigh_mass_kg;
-    k->thigh_seg.length_m = b->thigh_length_m;
-    k->thigh_seg.com_m = b->thigh_com_m;
-    k->thigh_seg.inertia_kg_m2 = b->thigh_inertia_kg_m2;
-    k->shank_seg.mass_kg = b->shank_mass_kg;
-    k->shank_seg.length_m = b->shank_length_m;
-    k->shank_seg.com_m = b->shank_com_m;
-    k->shank_seg.inertia_kg_m2 = b->shank_inertia_kg_m2;
     k->hip = *hip;
-    k->knee = gp_point_on_segment(hip, &k->thigh, b->thigh_length_m);
-    k->foot = gp_point_on_segment(&k->knee, &k->shank, b->shank_length_m);
+    k->knee = gp_point_on_pose(hip, &k->thigh, b->thigh_length_m);
+    k->foot = gp_point_on_pose(&k->knee, &k->shank, b->shank_length_m);
+    k->thigh_com = gp_point_on_pose(hip, &k->thigh, b->thigh_com_m);
+    k->shank_com = gp_point_on_pose(&k->knee, &k->shank, b->shank_com_m);
 }
 
-/* sum over a leg's segments of m * a (x, y) */
-static void leg_momentum_rate(const leg_kin *k, double out[2], double acc[2][2])
+/* Add dax to the horizontal acceleration of every point of a leg (the legs
+ * keep their motion relative to the hip when the hip's changes). */
+static void leg_shift_ax(leg_kin *k, double dax)
 {
-    const gp_point ct = gp_point_on_segment(&k->hip, &k->thigh, k->thigh_seg.com_m);
-    const gp_point cs = gp_point_on_segment(&k->knee, &k->shank, k->shank_seg.com_m);
-    out[0] = k->thigh_seg.mass_kg * ct.acc_m_s2.x + k->shank_seg.mass_kg * cs.acc_m_s2.x;
-    out[1] = k->thigh_seg.mass_kg * ct.acc_m_s2.y + k->shank_seg.mass_kg * cs.acc_m_s2.y;
-    acc[0][0] = ct.acc_m_s2.x;
-    acc[0][1] = ct.acc_m_s2.y;
-    acc[1][0] = cs.acc_m_s2.x;
-    acc[1][1] = cs.acc_m_s2.y;
+    k->hip.acc_m_s2.x += dax;
+    k->knee.acc_m_s2.x += dax;
+    k->foot.acc_m_s2.x += dax;
+    k->thigh_com.acc_m_s2.x += dax;
+    k->shank_com.acc_m_s2.x += dax;
 }
 
-gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
-                           const gp_zhao_state *st, gp_zhao_sample *out)
+/* sum over a leg's segments of m a (x, y) */
+static void leg_momentum_rate(const gp_zhao_body *b, const leg_kin *k, double out[2])
 {
-    if (!b || !st || !out)
-        return GP_EINVAL;
-    if ((int)variant < 0 || variant >= GP_ZHAO_VARIANT_COUNT)
-        return GP_EVARIANT;
-    const variant_props *vp = &variant_table[variant];
+    out[0] = b->thigh_mass_kg * k->thigh_com.acc_m_s2.x + b->shank_mass_kg * k->shank_com.acc_m_s2.x;
+    out[1] = b->thigh_mass_kg * k->thigh_com.acc_m_s2.y + b->shank_mass_kg * k->shank_com.acc_m_s2.y;
+}
+
+static gp_status dynamics_compute(const gp_zhao_body *b, const variant_props *vp,
+                                  const gp_zhao_state *st, const double hip_sc[2][2],
+                                  gp_zhao_sample *out)
+{
     const double g = GP_GRAVITY_M_S2;
     const double m_leg = b->thigh_mass_kg + b->shank_mass_kg;
     const double m_tot = b->hat_mass_kg + 2.0 * m_leg;
+    const gp_segment thigh_seg = {b->thigh_mass_kg, b->thigh_length_m, b->thigh_com_m,
+                                  b->thigh_inertia_kg_m2};
+    const gp_segment shank_seg = {b->shank_mass_kg, b->shank_length_m, b->shank_com_m,
+                                  b->shank_inertia_kg_m2};
     gp_zhao_sample o;
     memset(&o, 0, sizeof o);
 
@@ -469,10 +543,10 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
                     {st->hip_vel_m_s[0], st->hip_vel_m_s[1]},
                     {st->hip_acc_m_s2[0], st->hip_acc_m_s2[1]}};
     leg_kin leg[2];
-    double mom[2][2], acc[2][2][2];
+    double mom[2][2];
     for (int i = 0; i < 2; i++) {
-        leg_kinematics(b, st, i, vp->lock_stance_knee, &hip, &leg[i]);
-        leg_momentum_rate(&leg[i], mom[i], acc[i]);
+        leg_kinematics(b, st, i, vp->lock_stance_knee, hip_sc[i], &hip, &leg[i]);
+        leg_momentum_rate(b, &leg[i], mom[i]);
     }
     /* Where each foot's force acts. Rod variants: at the rod's end. Rollover:
      * the stance limb rolls on a circular arc of radius R = 0.17 H whose
@@ -483,7 +557,7 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
     for (int i = 0; i < 2; i++) {
         if (vp->rocker_per_stature > 0.0) {
             const double R = vp->rocker_per_stature * b->height_m;
-            contact[i].x = hip.pos_m.x + (b->rod_length_m - R) * sin(st->hip[i].value);
+            contact[i].x = hip.pos_m.x + (b->rod_length_m - R) * hip_sc[i][0];
             contact[i].y = 0.0;
         } else {
             contact[i] = leg[i].foot.pos_m;
@@ -500,15 +574,16 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
     const double *w = st->load_share;
     const int dbl = st->stance[0] && st->stance[1];
     if (vp->grf_towards_hip) {
-        /* DEPARTURE (MODEL-NOTES 6 and 8), the default. Vertical: each foot
-         * carries its linear load share of the whole-body vertical force
-         * (Zhao section 2.5's linear transfer, applied to the total so the
-         * per-foot force is continuous at heel strike and toe-off).
+        /* DEPARTURE (MODEL-NOTES 6 and 8): pendulum and rollover. Vertical:
+         * each foot carries its linear load share of the whole-body vertical
+         * force (Zhao section 2.5's linear transfer, applied to the total so
+         * the per-foot force is continuous at heel strike and toe-off).
          * Horizontal: each foot's GRF points from its contact towards the
          * hip (the inverted-pendulum observation), F_x = F_y (x_h - x_c) /
-         * (y_h - y_c) = -F_y tan(phi_rod). The body's horizontal
-         * acceleration then follows from Newton: the HAT's horizontal
-         * acceleration is the one for which sum m a_x = sum F_x. */
+         * (y_h - y_c); for the rod's end that is -F_y tan(phi). The body's
+         * horizontal acceleration then follows from Newton: the hip's
+         * horizontal acceleration is the one for which sum m a_x = sum F_x,
+         * the legs keeping their motion relative to the hip. */
         for (int i = 0; i < 2; i++) {
             if (!st->stance[i])
                 continue;
@@ -516,15 +591,16 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
             if (vp->rocker_per_stature > 0.0)
                 fx[i] = fy[i] * (hip.pos_m.x - contact[i].x) / (hip.pos_m.y - contact[i].y);
             else
-                fx[i] = -fy[i] * tan(st->hip[i].value);
+                fx[i] = -fy[i] * hip_sc[i][0] / hip_sc[i][1];
         }
         const double fx_tot = fx[0] + fx[1];
         /* horizontal momentum rate of the legs relative to the hip */
         const double rel = mom[0][0] + mom[1][0] - 2.0 * m_leg * hip.acc_m_s2.x;
-        hip.acc_m_s2.x = (fx_tot - rel) / m_tot;
+        const double ax = (fx_tot - rel) / m_tot, dax = ax - hip.acc_m_s2.x;
+        hip.acc_m_s2.x = ax;
         for (int i = 0; i < 2; i++) {
-            leg_kinematics(b, st, i, vp->lock_stance_knee, &hip, &leg[i]);
-            leg_momentum_rate(&leg[i], mom[i], acc[i]);
+            leg_shift_ax(&leg[i], dax);
+            leg_momentum_rate(b, &leg[i], mom[i]);
         }
         newton[0] = b->hat_mass_kg * hip.acc_m_s2.x + mom[0][0] + mom[1][0];
     } else if (vp->literal_split && dbl) {
@@ -553,12 +629,13 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
      * with the Lagrangian). First with no couple at the ground. */
     double m_hip0[2], m_knee0[2];
     for (int i = 0; i < 2; i++) {
-        gp_load foot = {{fx[i], fy[i]}, 0.0, contact[i]};
-        gp_load on_shank = gp_newton_euler(&leg[i].shank_seg, &leg[i].knee, &leg[i].shank, &foot);
-        gp_load on_thigh_distal = {{-on_shank.force_N.x, -on_shank.force_N.y},
-                                   -on_shank.moment_Nm, leg[i].knee.pos_m};
-        gp_load on_thigh = gp_newton_euler(&leg[i].thigh_seg, &leg[i].hip, &leg[i].thigh,
-                                           &on_thigh_distal);
+        const gp_load foot = {{fx[i], fy[i]}, 0.0, contact[i]};
+        const gp_load on_shank = gp_newton_euler_com(&shank_seg, &leg[i].knee, &leg[i].shank_com,
+                                                     leg[i].shank.alpha_rad_s2, &foot);
+        const gp_load on_thigh_distal = {{-on_shank.force_N.x, -on_shank.force_N.y},
+                                         -on_shank.moment_Nm, leg[i].knee.pos_m};
+        const gp_load on_thigh = gp_newton_euler_com(&thigh_seg, &leg[i].hip, &leg[i].thigh_com,
+                                                     leg[i].thigh.alpha_rad_s2, &on_thigh_distal);
         m_knee0[i] = on_shank.moment_Nm;
         m_hip0[i] = on_thigh.moment_Nm;
     }
@@ -600,11 +677,11 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
     o.body_acc_m_s2[0][0] = hip.acc_m_s2.x;
     o.body_acc_m_s2[0][1] = hip.acc_m_s2.y;
     for (int i = 0; i < 2; i++) {
-        for (int sgm = 0; sgm < 2; sgm++)
-            for (int k = 0; k < 2; k++)
-                o.body_acc_m_s2[1 + 2 * i + sgm][k] = acc[i][sgm][k];
-        const gp_angle *sa[2] = {&leg[i].thigh, &leg[i].shank};
+        const gp_point *com[2] = {&leg[i].thigh_com, &leg[i].shank_com};
+        const gp_pose *sa[2] = {&leg[i].thigh, &leg[i].shank};
         for (int sgm = 0; sgm < 2; sgm++) {
+            o.body_acc_m_s2[1 + 2 * i + sgm][0] = com[sgm]->acc_m_s2.x;
+            o.body_acc_m_s2[1 + 2 * i + sgm][1] = com[sgm]->acc_m_s2.y;
             o.segment_angle[2 * i + sgm][0] = sa[sgm]->theta_rad;
             o.segment_angle[2 * i + sgm][1] = sa[sgm]->omega_rad_s;
             o.segment_angle[2 * i + sgm][2] = sa[sgm]->alpha_rad_s2;
@@ -614,6 +691,21 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
     }
     *out = o;
     return GP_OK;
+}
+
+gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
+                           const gp_zhao_state *st, gp_zhao_sample *out)
+{
+    if (!b || !st || !out)
+        return GP_EINVAL;
+    if ((int)variant < 0 || variant >= GP_ZHAO_VARIANT_COUNT)
+        return GP_EVARIANT;
+    double sc[2][2];
+    for (int i = 0; i < 2; i++) {
+        sc[i][0] = sin(st->hip[i].value);
+        sc[i][1] = cos(st->hip[i].value);
+    }
+    return dynamics_compute(b, &variant_table[variant], st, sc, out);
 }
 
 /* ---- a whole cycle ----------------------------------------------------- */
@@ -678,7 +770,8 @@ gp_status gp_zhao_predict(const gp_zhao_input *in, const gp_zhao_options *opt,
         return st;
     const size_t n = opt->samples;
     const double T = 1.0 / in->cadence_strides_per_s;
-    const double rocker_m = variant_table[opt->variant].rocker_per_stature * body.height_m;
+    zhao_ctx cx;
+    ctx_init(&cx, in, opt, &body);
     double sum_fy = 0.0, sum_fx = 0.0;
     for (size_t i = 0; i < n; i++) {
         const double c = (double)i / (double)(n - 1);
@@ -686,8 +779,9 @@ gp_status gp_zhao_predict(const gp_zhao_input *in, const gp_zhao_options *opt,
         gp_zhao_state s;
         gp_zhao_sample o;
         /* cannot fail: inputs validated above */
-        state_compute(in, &body, opt->double_support_fraction, rocker_m, t, &s);
-        gp_zhao_dynamics(&body, opt->variant, &s, &o);
+        double sc[2][2];
+        state_compute(&cx, t, &s, sc);
+        dynamics_compute(&body, cx.vp, &s, sc, &o);
         res->cycle_fraction[i] = c;
         res->time_s[i] = t;
         res->phase[i] = (unsigned char)phase_of(&s);
