@@ -34,6 +34,8 @@ ifeq ($(SAN),1)
 endif
 
 .PHONY: all test unit-test validate bench valgrind run clean check-layers deps
+# keep objects that are only prerequisites of test programs
+.SECONDARY:
 all:
 
 # ---- core ----------------------------------------------------------------
@@ -55,6 +57,7 @@ all: $(CORE_LIB)
 -include api/module.mk
 -include db/module.mk
 -include server/module.mk
+-include deploy/module.mk
 
 # ---- unit tests (cmocka) -------------------------------------------------
 UNIT_SRC := $(sort $(wildcard tests/unit/test_*.c))
@@ -76,7 +79,7 @@ $(VALIDATE_BIN): $(BUILD)/tests/validation/validate.o $(BUILD)/tests/validation/
 	$(CC) $(LDFLAGS) $^ -o $@ $(LDLIBS_CORE)
 
 validate: $(VALIDATE_BIN)
-	$(VALIDATE_BIN) --data $(SHARED)/data/fukuchi2018_wbds --out docs
+	$(VALIDATE_BIN) --data $(SHARED)/data/fukuchi2018_wbds --out docs --readme README.md
 
 # ---- benchmark -----------------------------------------------------------
 BENCH_BIN := $(BUILD)/tests/bench_core
