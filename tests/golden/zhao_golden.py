@@ -17,10 +17,17 @@ checked in --selfcheck against a purely numerical Lagrangian (central
 differences of L(q, q')), and the whole solution against whole-body linear
 and angular momentum balance.
 
+Three variants (docs/model.md section 9): pendulum and literal (stance leg a
+rigid rod, R = 0) and rollover (stance limb rolling on an arc of radius
+R = 0.17 H, ground force at the centre of pressure carried to the shank's
+end by a massless foot, M_ankle = C + (r_cop - r_end) x F, stance knee bent).
+The same Lagrangian/virtual-work solve serves all three; rollover only
+changes the hip placement, the stance shank angle and the point of action.
+
 Usage:
     python3 tests/golden/zhao_golden.py > tests/golden/zhao_reference.csv
     python3 tests/golden/zhao_golden.py --selfcheck        (checks, to stderr)
-    python3 tests/golden/zhao_golden.py --explain pendulum 30
+    python3 tests/golden/zhao_golden.py --explain pendulum 30   (or literal, rollover)
     python3 tests/golden/zhao_golden.py --static           (hand-check postures)
 """
 
@@ -52,6 +59,12 @@ KNEE_B = (0.468, 0.465, 0.311, -0.093)
 # Section 3 and section 7 point 2: the knee phases get + (pi, 2 pi, 3 pi).
 KNEE_PHI = (0.244 + math.pi, -0.990 + 2.0 * math.pi, 0.266 + 3.0 * math.pi)
 
+# include/gp_zhao.h GP_ZHAO_ROLLOVER_RADIUS_PER_STATURE; docs/model.md section 4:
+# roll-over arc radius R = 0.17 H (Hansen & Meier 2010).  R = 0 is the rod.
+ROLLOVER_RADIUS_PER_STATURE = 0.17
+
+VARIANTS = ("pendulum", "literal", "rollover")   # CSV order (old rows first)
+
 LEFT, RIGHT = 0, 1
 SIDE_NAME = ("left", "right")
 
@@ -80,6 +93,11 @@ class Body:
         self.Jt = self.mt * self.ct ** 2 + self.It + self.ms * self.lt ** 2
         self.Js = self.ms * self.cs ** 2 + self.Is
         self.Jts = self.ms * self.lt * self.cs
+        self.R = ROLLOVER_RADIUS_PER_STATURE * self.H    # roll-over arc radius (rollover only)
+
+    def radius(self, variant):
+        """Section 4: the rod variants are R = 0."""
+        return self.R if variant == "rollover" else 0.0
 
 
 # ---------------------------------------------------------------------------
@@ -138,14 +156,23 @@ def leg_phase(u, d):
     return "swing"
 
 
-def rod_hip(L, phi):
-    """Section 4, single support: hip from a rod at angle phi, foot at origin.
-    Returns (pos, vel, acc), each (x, y)."""
+def rod_hip(L, phi, R=0.0, phi0=None):
+    """Section 4, single support: hip placed by a limb at thigh angle phi that
+    rolls without slipping on an arc of radius R whose centre lies on the
+    thigh's axis L - R from the hip; first contact at the origin, at angle
+    phi0.  R = 0 is the rigid rod pinned at the origin (phi0 then irrelevant).
+        x = -R (phi - phi0) - (L - R) sin phi,   y = R + (L - R) cos phi
+    Returns (pos, vel, acc), each (x, y).  For R = 0 every expression below
+    reduces bit for bit to the rod's (-L sin, L cos, ...), so the pendulum and
+    literal rows are unchanged."""
     p, pd, pdd = phi
+    if phi0 is None:
+        phi0 = p
     s, c = math.sin(p), math.cos(p)
-    pos = (-L * s, L * c)
-    vel = (-L * c * pd, -L * s * pd)
-    acc = (-L * (c * pdd - s * pd * pd), -L * (s * pdd + c * pd * pd))
+    Lr = L - R                                   # hip to arc centre
+    pos = (-R * (p - phi0) - Lr * s, R + Lr * c)
+    vel = (-R * pd - Lr * c * pd, -Lr * s * pd)
+    acc = (-R * pdd - Lr * (c * pdd - s * pd * pd), -Lr * (s * pdd + c * pd * pd))
     return pos, vel, acc
 
 
@@ -164,9 +191,14 @@ class State:
     pass
 
 
-def state_at(body, l, f, d, c_frac, t=None):
-    """c_frac: exact Fraction of the cycle (0..1).  t defaults to c/f."""
+def state_at(body, l, f, d, c_frac, t=None, variant="pendulum"):
+    """c_frac: exact Fraction of the cycle (0..1).  t defaults to c/f.
+    variant selects the hip placement (R) and whether a leg on the ground
+    is a rod (pendulum, literal) or keeps its knee bent (rollover)."""
     st = State()
+    R = body.radius(variant)
+    bent = (variant == "rollover")
+    st.variant, st.R = variant, R
     c = float(c_frac)
     if t is None:
         t = c / f
@@ -179,9 +211,9 @@ def state_at(body, l, f, d, c_frac, t=None):
         hip, knee = joint_angles(l, f, t, s)
         st.hip[s], st.knee[s] = hip, knee
         st.th_t[s] = hip                                   # Zhao 2.6: thigh at phi_hip
-        if st.phase[s] == "swing":                         # two-link swing leg
+        if st.phase[s] == "swing" or bent:                 # two-link leg (swing; rollover stance)
             st.th_s[s] = tuple(hip[k] - knee[k] for k in range(3))
-        else:                                              # leg on the ground: rigid rod
+        else:                                              # rod variants, leg on the ground: rigid rod
             st.th_s[s] = hip
     st.ground = [st.phase[s] != "swing" for s in (LEFT, RIGHT)]
 
@@ -192,7 +224,9 @@ def state_at(body, l, f, d, c_frac, t=None):
         st.w = [0.0, 0.0]
         st.w[S] = 1.0
         st.leading = None
-        st.hip_pos, st.hip_vel, st.hip_acc = rod_hip(body.L, st.hip[S])
+        # First contact at the origin at the stance leg's heel strike.
+        hipS_hs, _ = joint_angles(l, f, t - float(st.u[S]) / f, S)
+        st.hip_pos, st.hip_vel, st.hip_acc = rod_hip(body.L, st.hip[S], R, hipS_hs[0])
         st.tau = None
     else:
         # Double support, leading A, trailing B, tau = u_A / d.
@@ -207,10 +241,18 @@ def state_at(body, l, f, d, c_frac, t=None):
         t_hs = t - float(st.u[A]) / f
         hipA_hs, _ = joint_angles(l, f, t_hs, A)
         hipB_hs, _ = joint_angles(l, f, t_hs, B)
-        xA = body.L * (math.sin(hipA_hs[0]) - math.sin(hipB_hs[0]))
-        pB, vB, aB = rod_hip(body.L, st.hip[B])            # trailing foot at origin
-        pA, vA, aA = rod_hip(body.L, st.hip[A])
-        pA = (pA[0] + xA, pA[1])                           # leading foot at x = xA
+        # Each limb's placement in a frame whose origin is its first contact
+        # and whose phi0 is its angle at t_hs.  For the trailing limb B that
+        # is not its own heel strike but only translates the whole frame in
+        # x, which no output depends on (positions enter only relative to
+        # the hip, and through D = h_A - h_B).  The leading foot landed where
+        # its limb met the floor at t_hs, so that h_A(t_hs).x = h_B(t_hs).x:
+        #   xA - (L - R) sin phi_A(t_hs) = -(L - R) sin phi_B(t_hs).
+        # For R = 0 this is the earlier x_A = L (sin phi_A - sin phi_B).
+        xA = (body.L - R) * (math.sin(hipA_hs[0]) - math.sin(hipB_hs[0]))
+        pB, vB, aB = rod_hip(body.L, st.hip[B], R, hipB_hs[0])   # trailing frame
+        pA, vA, aA = rod_hip(body.L, st.hip[A], R, hipA_hs[0])
+        pA = (pA[0] + xA, pA[1])                           # leading foot's first contact at x = xA
         s0, s1, s2 = quintic(tau)
         T = 1.0 / f
         sd = s1 / (d * T)                                  # s' / (dT)
@@ -283,6 +325,7 @@ def dynamics(body, variant, st):
     rel = [leg_hip_terms(body, st.th_t[s], st.th_s[s]) for s in (LEFT, RIGHT)]
     mleg = body.mt + body.ms
     F = [(0.0, 0.0), (0.0, 0.0)]
+    cop = [None, None]       # where each foot's force acts, relative to the hip
     if variant == "literal":
         if st.tau is None:                     # single support: eq. 5-6
             S = LEFT if st.w[LEFT] == 1.0 else RIGHT
@@ -312,18 +355,45 @@ def dynamics(body, variant, st):
         xdd = (sumFx - rel[0][0] - rel[1][0]) / body.M
         hacc = (xdd, hacc[1])
         Ftot = Q_hip(body, hacc, st)
+    elif variant == "rollover":
+        # Section 5, rollover: as pendulum (F_y,i = w_i F_y,tot), but foot i's
+        # force acts at its centre of pressure on the floor under its arc's
+        # centre, x_i = x_h + (L - R) sin phi_i, y_i = 0, and points at the
+        # hip: F_x,i = F_y,i (x_h - x_i) / y_h = -F_y,i (L - R) sin phi_i / y_h.
+        # phi_i is the thigh's angle (the arc centre is on the thigh's axis),
+        # y_h the hip height used (blended in double support; floor y = 0).
+        yh = st.hip_pos[1]
+        for s in (LEFT, RIGHT):
+            if st.ground[s]:
+                dx = (body.L - st.R) * math.sin(st.th_t[s][0])     # x_i - x_h
+                cop[s] = (dx, -yh)                                  # r_cop - r_hip
+                if st.w[s] != 0.0:
+                    Fy = st.w[s] * Ftot[1]
+                    F[s] = (Fy * (-dx) / yh, Fy)
+        # Horizontal hip acceleration from Newton, legs keeping their motion
+        # relative to the hip (as pendulum; README ambiguity 6 / R8).
+        sumFx = F[0][0] + F[1][0]
+        xdd = (sumFx - rel[0][0] - rel[1][0]) / body.M
+        hacc = (xdd, hacc[1])
+        Ftot = Q_hip(body, hacc, st)
     else:
         raise ValueError(variant)
 
     # Section 6: Q_thigh,i = M_hip,i - M_knee,i + lt e'(th_t).F_i,
-    #            Q_shank,i = M_knee,i + C_i + ls e'(th_s).F_i.
-    M0hip, M0knee, Qs = [0, 0], [0, 0], [0, 0]
+    #            Q_shank,i = M_knee,i + M_ankle,i + ls e'(th_s).F_i,
+    # M_ankle,i = C_i + (r_cop - r_end) x F_i (massless foot; the lever is 0
+    # in the rod variants, where the force acts at the shank's end).
+    M0hip, M0knee, Qs, lever, rend = [0, 0], [0, 0], [0, 0], [0.0, 0.0], [None, None]
     for s in (LEFT, RIGHT):
         Qa, Qb = leg_angle_Q(body, hacc, st.th_t[s], st.th_s[s])
         Qs[s] = (Qa, Qb)
         gt = body.lt * dot(ep(st.th_t[s][0]), F[s])
         gs = body.ls * dot(ep(st.th_s[s][0]), F[s])
-        M0knee[s] = Qb - gs                    # knee moment with no couple
+        if cop[s] is not None:
+            et, es = e(st.th_t[s][0]), e(st.th_s[s][0])
+            rend[s] = (body.lt * et[0] + body.ls * es[0], body.lt * et[1] + body.ls * es[1])
+            lever[s] = cross((cop[s][0] - rend[s][0], cop[s][1] - rend[s][1]), F[s])
+        M0knee[s] = Qb - gs - lever[s]         # knee moment with no couple
         M0hip[s] = Qa - gt + M0knee[s]         # hip moment with no couple
     # Closure: HAT has no rotational inertia -> M_hip,L + M_hip,R = 0;
     # M_hip,i = M0hip,i - C_i  ->  sum C = sum M0hip;  C_i = w_i sum C.
@@ -331,6 +401,7 @@ def dynamics(body, variant, st):
     C = [st.w[s] * sumC for s in (LEFT, RIGHT)]
     Mhip = [M0hip[s] - C[s] for s in (LEFT, RIGHT)]
     Mknee = [M0knee[s] - C[s] for s in (LEFT, RIGHT)]
+    Mankle = [C[s] + lever[s] for s in (LEFT, RIGHT)]
     if variant == "literal":
         # eq. 16 as printed, z-moments, for every leg on the ground.
         for s in (LEFT, RIGHT):
@@ -338,9 +409,10 @@ def dynamics(body, variant, st):
                 Mknee[s] = C[s] * body.ls / body.L + Mhip[s] * body.lt / body.L
     out.update(F=F, Ftot=Ftot, hacc=hacc, Q=Qs, Qhip=Q_hip(body, hacc, st),
                M0hip=M0hip, M0knee=M0knee, C=C, Mhip=Mhip, Mknee=Mknee,
+               cop=cop, rend=rend, lever=lever, Mankle=Mankle,
                hip_ext=[-Mhip[s] for s in (0, 1)],
                knee_ext=[Mknee[s] for s in (0, 1)],
-               ankle_pf=[C[s] for s in (0, 1)])
+               ankle_pf=[Mankle[s] for s in (0, 1)])
     return out
 
 
@@ -361,9 +433,10 @@ def fmt(x):
 def rows():
     body = Body(LEG_LENGTH_M, BODY_MASS_KG)
     f = CADENCE_STRIDES_PER_S
-    for variant in ("pendulum", "literal"):
+    for variant in VARIANTS:
         for i in range(SAMPLES):
-            st = state_at(body, LEG_LENGTH_M, f, DOUBLE_SUPPORT, Fraction(i, SAMPLES - 1))
+            st = state_at(body, LEG_LENGTH_M, f, DOUBLE_SUPPORT, Fraction(i, SAMPLES - 1),
+                          variant=variant)
             o = dynamics(body, variant, st)
             vals = []
             for s in (LEFT, RIGHT):
@@ -380,7 +453,8 @@ def write_csv(out):
       % (LEG_LENGTH_M, BODY_MASS_KG, CADENCE_STEPS_PER_MIN, CADENCE_STRIDES_PER_S))
     w("#   double support %r of the cycle, %d samples (sample i at fraction i/%d, t = (i/%d)/f),\n"
       % (DOUBLE_SUPPORT, SAMPLES, SAMPLES - 1, SAMPLES - 1))
-    w("#   g = %r m/s^2; variants pendulum and literal\n" % G)
+    w("#   g = %r m/s^2; variants pendulum, literal and rollover (R = %r H)\n"
+      % (G, ROLLOVER_RADIUS_PER_STATURE))
     w("# units: angles rad (flexion +); moments N*m (internal; hip extensor, knee extensor,\n")
     w("#   ankle plantarflexor +); GRF N (vertical up +, anterior forward +)\n")
     w("# see tests/golden/README.md for the spec ambiguities and how they were resolved\n")
@@ -443,6 +517,47 @@ def numeric_Q(body, q, qd, qdd, h=1e-4):
     return Q
 
 
+def rollover_checks(body, st, o, note, i):
+    """Per-sample checks of the rollover solution that do not feed the output:
+    the force line through the hip, the load share, and each segment's own
+    Newton-Euler balance (a check of the Lagrangian Q's and of the solved
+    moments, not the method: the moments come from dynamics())."""
+    F, hacc = o["F"], o["hacc"]
+    for s in (0, 1):
+        if not st.ground[s]:
+            note("rollover: swing foot force/ankle (N, N*m)",
+                 max(abs(F[s][0]), abs(F[s][1]), abs(o["Mankle"][s])))
+            continue
+        cop = o["cop"][s]
+        note("rollover: COP on the floor, y_cop + y_h (m)", cop[1] + st.hip_pos[1])
+        # force line from the COP through the hip: (0 - cop) x F = 0
+        note("rollover: force line misses hip (N*m)", cross((-cop[0], -cop[1]), F[s]))
+        note("rollover: F_y,i - w_i F_y,tot (N)", F[s][1] - st.w[s] * o["Ftot"][1])
+    for s in (0, 1):
+        (a, ad, add), (b, bd, bdd) = st.th_t[s], st.th_s[s]
+        et, es, ept, eps_ = e(a), e(b), ep(a), ep(b)
+        # shank COM acceleration, knee position (relative to the hip)
+        knee = (body.lt * et[0], body.lt * et[1])
+        rs = (knee[0] + body.cs * es[0], knee[1] + body.cs * es[1])
+        ak = tuple(hacc[k] + body.lt * (ept[k] * add - et[k] * ad * ad) for k in range(2))
+        as_ = tuple(ak[k] + body.cs * (eps_[k] * bdd - es[k] * bd * bd) for k in range(2))
+        at = tuple(hacc[k] + body.ct * (ept[k] * add - et[k] * ad * ad) for k in range(2))
+        # shank: force from the thigh at the knee Fk; from the foot F (at the
+        # shank's end) and the moment M_ankle; moment from the thigh M_knee.
+        Fk = (body.ms * as_[0] - F[s][0], body.ms * (as_[1] + G) - F[s][1])
+        rend = (knee[0] + body.ls * es[0], knee[1] + body.ls * es[1])
+        lhs = o["Mknee"][s] + o["Mankle"][s] + cross((rend[0] - rs[0], rend[1] - rs[1]), F[s]) \
+            + cross((knee[0] - rs[0], knee[1] - rs[1]), Fk)
+        note("rollover: shank Euler about its COM (N*m)", lhs - body.Is * bdd)
+        # thigh: from the hip (HAT) force Fh, moment M_hip; from the shank
+        # -Fk at the knee and -M_knee.
+        Fh = (body.mt * at[0] + Fk[0], body.mt * (at[1] + G) + Fk[1])
+        rt = (body.ct * et[0], body.ct * et[1])
+        lhs = o["Mhip"][s] - o["Mknee"][s] + cross((-rt[0], -rt[1]), Fh) \
+            + cross((knee[0] - rt[0], knee[1] - rt[1]), (-Fk[0], -Fk[1]))
+        note("rollover: thigh Euler about its COM (N*m)", lhs - body.It * add)
+
+
 def selfcheck():
     body = Body(LEG_LENGTH_M, BODY_MASS_KG)
     l, f, d = LEG_LENGTH_M, CADENCE_STRIDES_PER_S, DOUBLE_SUPPORT
@@ -462,31 +577,51 @@ def selfcheck():
                 vm = fourier(B, ph, l, f, t - hstep, s)
                 note("angle rate (rad/s)", v[1] - (vp[0] - vm[0]) / (2 * hstep))
                 note("angle accel (rad/s^2)", v[2] - (vp[0] - 2 * v[0] + vm[0]) / hstep ** 2)
-    # 2. Hip path derivatives vs finite differences (within a phase).
+    # 2. Hip path derivatives vs finite differences (within a phase), for
+    #    the rod (R = 0) and the roll-over arc (R = 0.17 H).
     T = 1 / f
-    for i in range(1, 100):
-        for off in (0.3e-2, 0.7e-2):
-            cf = Fraction(i, 100) + Fraction(off).limit_denominator(10 ** 6)
-            dc = Fraction(1, 10 ** 6)
-            st0 = state_at(body, l, f, d, cf)
-            stp = state_at(body, l, f, d, cf + dc)
-            stm = state_at(body, l, f, d, cf - dc)
-            if not (st0.phase == stp.phase == stm.phase):
-                continue
-            if st0.tau is not None and stp.leading != st0.leading:
-                continue
-            dt = float(dc) * T
+    for pv, tag in (("pendulum", "rod"), ("rollover", "arc")):
+        for i in range(1, 100):
+            for off in (0.3e-2, 0.7e-2):
+                cf = Fraction(i, 100) + Fraction(off).limit_denominator(10 ** 6)
+                dc = Fraction(1, 10 ** 6)
+                st0 = state_at(body, l, f, d, cf, variant=pv)
+                stp = state_at(body, l, f, d, cf + dc, variant=pv)
+                stm = state_at(body, l, f, d, cf - dc, variant=pv)
+                if not (st0.phase == stp.phase == stm.phase):
+                    continue
+                if st0.tau is not None and stp.leading != st0.leading:
+                    continue
+                dt = float(dc) * T
+                for k in range(2):
+                    note("%s: hip vel (m/s)" % tag,
+                         st0.hip_vel[k] - (stp.hip_pos[k] - stm.hip_pos[k]) / (2 * dt))
+                    note("%s: hip acc (m/s^2)" % tag,
+                         st0.hip_acc[k] - (stp.hip_vel[k] - stm.hip_vel[k]) / (2 * dt))
+        # 3. Hip path continuity at the phase changes (section 4 claims C2).
+        for cb in (Fraction(0), Fraction(3, 25), Fraction(1, 2), Fraction(1, 2) + Fraction(3, 25)):
+            eps = Fraction(1, 10 ** 9)
+            a = state_at(body, l, f, d, (cb - eps) % 1, variant=pv)
+            b = state_at(body, l, f, d, cb + eps, variant=pv)
             for k in range(2):
-                note("hip vel (m/s)", st0.hip_vel[k] - (stp.hip_pos[k] - stm.hip_pos[k]) / (2 * dt))
-                note("hip acc (m/s^2)", st0.hip_acc[k] - (stp.hip_vel[k] - stm.hip_vel[k]) / (2 * dt))
-    # 3. Hip path continuity at the phase changes (section 4 claims C2).
-    for cb in (Fraction(0), Fraction(3, 25), Fraction(1, 2), Fraction(1, 2) + Fraction(3, 25)):
-        eps = Fraction(1, 10 ** 9)
-        a = state_at(body, l, f, d, (cb - eps) % 1)
-        b = state_at(body, l, f, d, cb + eps)
-        for k in range(2):
-            note("hip vel jump at phase change (m/s)", a.hip_vel[k] - b.hip_vel[k])
-            note("hip acc jump at phase change (m/s^2)", a.hip_acc[k] - b.hip_acc[k])
+                note("%s: hip vel jump at phase change (m/s)" % tag, a.hip_vel[k] - b.hip_vel[k])
+                note("%s: hip acc jump at phase change (m/s^2)" % tag, a.hip_acc[k] - b.hip_acc[k])
+            # height jump (the blend is C0 in y; x jumps by a frame translation
+            # at single -> double support, which no output depends on)
+            note("%s: hip height jump at phase change (m)" % tag, a.hip_pos[1] - b.hip_pos[1])
+    # 3b. Arc geometry: in single support the arc touches the floor at the
+    #     centre of pressure (arc centre at height R, straight above it), and
+    #     the hip moves forward by R |dphi| + (L-R) d(sin phi) (rolling).
+    for i in range(13, 50):
+        st = state_at(body, l, f, d, Fraction(i, 100), variant="rollover")
+        ph = st.hip[LEFT][0]
+        centre_y = st.hip_pos[1] - (body.L - body.R) * math.cos(ph)
+        note("arc: centre height - R in single support (m)", centre_y - body.R)
+        st0 = state_at(body, l, f, d, Fraction(13, 100), variant="rollover")
+        cx = st.hip_pos[0] + (body.L - body.R) * math.sin(ph)
+        cx0 = st0.hip_pos[0] + (body.L - body.R) * math.sin(st0.hip[LEFT][0])
+        note("arc: rolls without slipping, centre dx + R dphi (m)",
+             (cx - cx0) + body.R * (ph - st0.hip[LEFT][0]))
     # 4. Explicit Q formulas vs numerical Lagrangian at random states.
     rnd = random.Random(1)
     for _ in range(20):
@@ -504,10 +639,10 @@ def selfcheck():
         Qnum = numeric_Q(body, q, qd, qdd)
         for a, b in zip(Qexp, Qnum):
             note("explicit Q vs numeric Lagrangian (N or N*m)", a - b)
-    # 5. Per-sample balances for both variants.
-    for variant in ("pendulum", "literal"):
+    # 5. Per-sample balances for every variant.
+    for variant in VARIANTS:
         for i in range(SAMPLES):
-            st = state_at(body, l, f, d, Fraction(i, SAMPLES - 1))
+            st = state_at(body, l, f, d, Fraction(i, SAMPLES - 1), variant=variant)
             o = dynamics(body, variant, st)
             F = o["F"]
             note("%s: sum F - sum m(a+g) (N)" % variant,
@@ -520,7 +655,11 @@ def selfcheck():
             lhs, rhs = 0.0, 0.0
             for s in (0, 1):
                 (a, ad, add), (b, bd, bdd) = st.th_t[s], st.th_s[s]
+                # point of action: the shank's end (rod variants), the centre
+                # of pressure (rollover)
                 P = tuple(body.lt * e(a)[k] + body.ls * e(b)[k] for k in range(2))
+                if o["cop"][s] is not None:
+                    P = o["cop"][s]
                 lhs += cross(P, F[s]) + o["C"][s]
                 rt = tuple(body.ct * e(a)[k] for k in range(2))
                 rs = tuple(body.lt * e(a)[k] + body.cs * e(b)[k] for k in range(2))
@@ -530,6 +669,8 @@ def selfcheck():
                 rhs += cross(rt, (body.mt * at[0], body.mt * (at[1] + G))) + body.It * add
                 rhs += cross(rs, (body.ms * as_[0], body.ms * (as_[1] + G))) + body.Is * bdd
             note("%s: angular momentum balance about hip (N*m)" % variant, lhs - rhs)
+            if variant == "rollover":
+                rollover_checks(body, st, o, note, i)
     # 6. Body mass sum.
     note("mass sum - M (kg)", body.m + 2 * (body.mt + body.ms) - body.M)
     for k in sorted(worst):
@@ -543,17 +684,26 @@ def selfcheck():
 # ---------------------------------------------------------------------------
 # Static hand checks (README)
 # ---------------------------------------------------------------------------
-def static_state(hipL, kneeL, hipR, kneeR, phases, w):
+def static_state(hipL, kneeL, hipR, kneeR, phases, w, body=None, variant="pendulum"):
+    """A motionless posture.  For rollover the stance knee bends and the hip
+    height is the arc's, y_h = R + (L - R) cos(phi) of the leg with the
+    larger share (every posture used here is symmetric in double support)."""
     st = State()
+    bent = (variant == "rollover")
+    st.variant = variant
+    st.R = body.radius(variant) if body is not None else 0.0
     st.phase = phases
     st.ground = [p != "swing" for p in phases]
     st.hip = [(hipL, 0.0, 0.0), (hipR, 0.0, 0.0)]
     st.knee = [(kneeL, 0.0, 0.0), (kneeR, 0.0, 0.0)]
     st.th_t = list(st.hip)
-    st.th_s = [st.hip[s] if st.ground[s] else (st.hip[s][0] - st.knee[s][0], 0.0, 0.0)
+    st.th_s = [st.hip[s] if st.ground[s] and not bent else (st.hip[s][0] - st.knee[s][0], 0.0, 0.0)
                for s in (0, 1)]
     st.w = w
     st.hip_acc = (0.0, 0.0)
+    if body is not None:
+        S = 0 if w[0] >= w[1] else 1
+        st.hip_pos = (0.0, st.R + (body.L - st.R) * math.cos(hipL if S == 0 else hipR))
     if "swing" in phases:
         st.tau, st.leading = None, None
     else:
@@ -566,14 +716,16 @@ def static_report():
     print("Body: H=%.9g lt=%.9g ls=%.9g L=%.9g" % (body.H, body.lt, body.ls, body.L))
     print("  mt=%.9g ct=%.9g It=%.9g ms=%.9g cs=%.9g Is=%.9g m=%.9g"
           % (body.mt, body.ct, body.It, body.ms, body.cs, body.Is, body.m))
-    for variant in ("pendulum", "literal"):
-        for label, st in (("standing, single support L", static_state(0, 0, 0, 0, ["single", "swing"], [1.0, 0.0])),
+    for variant in VARIANTS:
+        for label, st in (("standing, single support L",
+                           static_state(0, 0, 0, 0, ["single", "swing"], [1.0, 0.0], body, variant)),
                           ("standing, double support tau=0.3",
-                           static_state(0, 0, 0, 0, ["lead", "trail"], [0.3, 0.7]))):
+                           static_state(0, 0, 0, 0, ["lead", "trail"], [0.3, 0.7], body, variant))):
             o = dynamics(body, variant, st)
             print(variant, label, "Ftot=", o["Ftot"], "Mg=", body.M * G)
             print("   hip_ext", o["hip_ext"], "knee_ext", o["knee_ext"], "ankle", o["ankle_pf"], "F", o["F"])
-        st = static_state(0.0, 0.0, math.radians(30), math.radians(60), ["single", "swing"], [1.0, 0.0])
+        st = static_state(0.0, 0.0, math.radians(30), math.radians(60), ["single", "swing"], [1.0, 0.0],
+                          body, variant)
         o = dynamics(body, variant, st)
         print(variant, "swing raised: F=", o["F"])
         print("   right hip ext %.9g  right knee ext %.9g" % (o["hip_ext"][1], o["knee_ext"][1]))
@@ -584,13 +736,14 @@ def static_report():
 def explain(variant, pct):
     body = Body(LEG_LENGTH_M, BODY_MASS_KG)
     f = CADENCE_STRIDES_PER_S
-    st = state_at(body, LEG_LENGTH_M, f, DOUBLE_SUPPORT, Fraction(pct, 100))
+    st = state_at(body, LEG_LENGTH_M, f, DOUBLE_SUPPORT, Fraction(pct, 100), variant=variant)
     o = dynamics(body, variant, st)
     p = print
     p("variant %s, c = %s, t = %.12g s, f = %.12g /s, T = %.12g s" % (variant, pct / 100, st.t, f, 1 / f))
     p("body: H %.9g lt %.9g ls %.9g L %.9g | mt %.9g ct %.9g It %.9g | ms %.9g cs %.9g Is %.9g | m %.9g"
       % (body.H, body.lt, body.ls, body.L, body.mt, body.ct, body.It, body.ms, body.cs, body.Is, body.m))
     p("Kt %.9g Ks %.9g Jt %.9g Js %.9g Jts %.9g" % (body.Kt, body.Ks, body.Jt, body.Js, body.Jts))
+    p("R used %.9g  L - R %.9g" % (st.R, body.L - st.R))
     for s in (0, 1):
         p("%s: u=%s phase=%s w=%g" % (SIDE_NAME[s], float(st.u[s]), st.phase[s], st.w[s]))
         p("   hip  phi,rate,acc = %.9g %.9g %.9g" % st.hip[s])
@@ -603,8 +756,12 @@ def explain(variant, pct):
     for s in (0, 1):
         p("%s: F = (%.9g, %.9g)  Q_thigh %.9g Q_shank %.9g  M0hip %.9g M0knee %.9g C %.9g"
           % ((SIDE_NAME[s],) + o["F"][s] + o["Q"][s] + (o["M0hip"][s], o["M0knee"][s], o["C"][s])))
-        p("   M_hip %.9g M_knee %.9g -> hip_ext %.9g knee_ext %.9g ankle_pf %.9g"
-          % (o["Mhip"][s], o["Mknee"][s], o["hip_ext"][s], o["knee_ext"][s], o["ankle_pf"][s]))
+        if o["cop"][s] is not None:
+            p("   COP - hip (%.9g, %.9g)  shank end - hip (%.9g, %.9g)  (r_cop - r_end) x F %.9g"
+              % (o["cop"][s] + o["rend"][s] + (o["lever"][s],)))
+        p("   M_hip %.9g M_knee %.9g M_ankle %.9g -> hip_ext %.9g knee_ext %.9g ankle_pf %.9g"
+          % (o["Mhip"][s], o["Mknee"][s], o["Mankle"][s], o["hip_ext"][s], o["knee_ext"][s],
+             o["ankle_pf"][s]))
 
 
 if __name__ == "__main__":
