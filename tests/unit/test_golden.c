@@ -84,6 +84,7 @@ static void check_variant(const char *name)
 
 static void test_golden_pendulum(void **state) { (void)state; check_variant("pendulum"); }
 static void test_golden_literal(void **state) { (void)state; check_variant("literal"); }
+static void test_golden_rollover(void **state) { (void)state; check_variant("rollover"); }
 
 /* tests/golden/README.md hand check, swing leg raised (6 significant
  * digits): right hip extensor -10.8696, right knee extensor -6.00517,
@@ -114,6 +115,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_golden_pendulum),
         cmocka_unit_test(test_golden_literal),
+        cmocka_unit_test(test_golden_rollover),
         cmocka_unit_test(test_golden_static_hand_check),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
