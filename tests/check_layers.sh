@@ -4,13 +4,16 @@
 # Also: no mutable file-scope state in core/ (the daemon is threaded).
 set -u
 bad=0
-core_hdrs='gp_error.h|gp_body.h|gp_zhao.h|gp_units.h|gp_stats.h'
+# headers of the layers above the core; any other include/gp_*.h is a core header
+upper_hdrs='gp_api.h|gp_db.h|gp_server.h|gp_lab.h|gp_solve.h'
 std='assert|ctype|errno|float|limits|math|stdbool|stddef|stdint|string|stdlib|complex'
 for f in $(find core -name '*.[ch]'); do
     grep -hE '^[[:space:]]*#[[:space:]]*include' "$f" | while read -r line; do
         h=$(echo "$line" | sed -E 's/.*[<"]([^>"]+)[>"].*/\1/')
         echo "$h" | grep -qE "^($std)\.h$" && continue
-        echo "$h" | grep -qE "^($core_hdrs)$" && continue
+        if echo "$h" | grep -qE '^gp_[a-z0-9_]+\.h$' && ! echo "$h" | grep -qE "^($upper_hdrs)$"; then
+            continue
+        fi
         echo "$h" | grep -qE '^[a-z_]+\.h$' && [ -f "$(dirname "$f")/$h" ] && continue
         echo "check-layers: $f includes <$h>: core may use libc, libm and core headers only"
         exit 1
