@@ -33,7 +33,7 @@ ifeq ($(SAN),1)
   LDFLAGS    += -fsanitize=address,undefined
 endif
 
-.PHONY: all test unit-test validate bench valgrind run clean check-layers deps
+.PHONY: all test unit-test validate bench valgrind run clean check-layers deps fuzz
 # keep objects that are only prerequisites of test programs
 .SECONDARY:
 all:
@@ -55,6 +55,8 @@ all: $(CORE_LIB)
 
 # ---- layers above the core (each optional until it exists) ---------------
 -include api/module.mk
+-include api/lab/module.mk
+-include api/solve/module.mk
 -include db/module.mk
 -include server/module.mk
 -include deploy/module.mk
@@ -104,6 +106,10 @@ test: check-layers all
 	@$(MAKE) --no-print-directory unit-test $(TEST_TARGETS) 2>&1 | tee $(BUILD)/test-normal.log
 	@$(MAKE) --no-print-directory BUILD=$(BUILD)/san SAN=1 OPT=-O1 unit-test $(SAN_TEST_TARGETS) 2>&1 | tee $(BUILD)/test-san.log
 	@tests/summarize.sh $(BUILD)/test-normal.log $(BUILD)/test-san.log
+
+# `make fuzz`: long libFuzzer runs of every harness that registers in
+# FUZZ_TARGETS (clang; each prints executions and crashes).
+fuzz: $(FUZZ_TARGETS)
 
 deps:
 	deploy/install-deps
