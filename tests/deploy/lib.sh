@@ -116,28 +116,31 @@ gp_wait_http() {
 }
 
 # ---- daemons -------------------------------------------------------------------
-# gp_start_daemon DIR NAME [FLAGS...]: start gaitpredictd on 127.0.0.1, a
-# free port and DIR/NAME.sqlite; stderr (the access log) in DIR/NAME.log.
-# Sets GP_DAEMON_PID and GP_DAEMON_PORT; returns 1 if it did not come up.
+# gp_start_daemon DIR NAME [FLAGS...]: start gaitpredictd on 127.0.0.1 and
+# DIR/NAME.sqlite; stderr (the access log) in DIR/NAME.log. The port is 0
+# (the daemon picks a free one and logs it at level info) unless
+# GP_DAEMON_WANT_PORT is set (needed below --log-level info, which does not
+# log the port). Sets GP_DAEMON_PID and GP_DAEMON_PORT; returns 1 if it did
+# not come up.
 gp_start_daemon() {
     local dir=$1 name=$2; shift 2
-    "$GAITPREDICTD" --bind 127.0.0.1 --port 0 --db "$dir/$name.sqlite" "$@" \
-        2>"$dir/$name.log" &
+    "$GAITPREDICTD" --bind 127.0.0.1 --port "${GP_DAEMON_WANT_PORT:-0}" \
+        --db "$dir/$name.sqlite" "$@" 2>"$dir/$name.log" &
     GP_DAEMON_PID=$!
     echo "$GP_DAEMON_PID" >"$dir/$name.pid"
-    GP_DAEMON_PORT=""
+    GP_DAEMON_PORT=${GP_DAEMON_WANT_PORT:-}
     local i
     for ((i = 0; i < 200; i++)); do
+        [ -n "$GP_DAEMON_PORT" ] && break
         GP_DAEMON_PORT=$(sed -n 's/.*event=listening .*port=\([0-9][0-9]*\).*/\1/p' "$dir/$name.log" | head -n 1)
         [ -n "$GP_DAEMON_PORT" ] && break
         kill -0 "$GP_DAEMON_PID" 2>/dev/null || break
         sleep 0.05
     done
-    if [ -z "$GP_DAEMON_PORT" ]; then
+    if [ -z "$GP_DAEMON_PORT" ] || ! gp_wait_http "http://127.0.0.1:$GP_DAEMON_PORT/v1/health" 10; then
         echo "lib.sh: $name did not start:" >&2; cat "$dir/$name.log" >&2
         return 1
     fi
-    gp_wait_http "http://127.0.0.1:$GP_DAEMON_PORT/v1/health" 10
 }
 
 # gp_stop_pid PID [SECONDS]: SIGTERM, wait, SIGKILL if still there.
