@@ -60,6 +60,7 @@ all: $(CORE_LIB)
 -include db/module.mk
 -include server/module.mk
 -include deploy/module.mk
+-include tests/validation_id/module.mk
 
 # ---- unit tests (cmocka) -------------------------------------------------
 UNIT_SRC := $(sort $(wildcard tests/unit/test_*.c))
@@ -80,7 +81,8 @@ $(VALIDATE_BIN): $(BUILD)/tests/validation/validate.o $(BUILD)/tests/validation/
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ -o $@ $(LDLIBS_CORE)
 
-validate: $(VALIDATE_BIN)
+# other models' validation programs add their phony targets to VALIDATE_EXTRA
+validate: $(VALIDATE_BIN) $(VALIDATE_EXTRA)
 	$(VALIDATE_BIN) --data $(SHARED)/data/fukuchi2018_wbds --out docs --readme README.md
 
 # ---- benchmark -----------------------------------------------------------
