@@ -139,6 +139,7 @@ gp_start_daemon() {
     done
     if [ -z "$GP_DAEMON_PORT" ] || ! gp_wait_http "http://127.0.0.1:$GP_DAEMON_PORT/v1/health" 10; then
         echo "lib.sh: $name did not start:" >&2; cat "$dir/$name.log" >&2
+        gp_stop_pid "$GP_DAEMON_PID" 5
         return 1
     fi
 }

@@ -31,8 +31,12 @@ cd "$GP_ROOT" || exit 1
 
 T=$(mktemp -d "${TMPDIR:-/tmp}/gp-deploy-configs.XXXXXX")
 chmod 0755 "$T"
-DPID=""
-cleanup() { [ -n "$DPID" ] && gp_stop_pid "$DPID" 5; rm -rf "$T"; }
+DPID="" DCHILD=""
+cleanup() {
+    [ -n "$DCHILD" ] && kill -TERM "$DCHILD" 2>/dev/null
+    [ -n "$DPID" ] && gp_stop_pid "$DPID" 5
+    rm -rf "$T"
+}
 trap cleanup EXIT
 trap 'exit 130' INT TERM
 
@@ -149,9 +153,10 @@ else
         AS=(setpriv --reuid=65534 --regid=65534 --clear-groups)
     strace -f -qq -o "$T/strace/trace" "${AS[@]}" "$GAITPREDICTD" --bind 127.0.0.1 --port 0 \
         --db "$T/strace/cache.sqlite" --threads 2 2>"$T/strace/log" &
-    DPID=$!
+    DPID=$!   # strace's; the daemon is its child (SIGTERM to strace only detaches)
     port=""
     for ((i = 0; i < 100; i++)); do
+        [ -z "$DCHILD" ] && DCHILD=$(ps -o pid= --ppid "$DPID" 2>/dev/null | head -n 1 | tr -d ' ')
         port=$(sed -n 's/.*event=listening .*port=\([0-9][0-9]*\).*/\1/p' "$T/strace/log" | head -n 1)
         [ -n "$port" ] && break; sleep 0.05
     done
@@ -166,7 +171,10 @@ else
             "http://127.0.0.1:$port/v1/predictions"
         curl -s -o /dev/null --max-time 5 -H 'Accept: text/csv' "http://127.0.0.1:$port/v1/predictions?$q"
     fi
-    gp_stop_pid "$DPID" 10; DPID=""
+    [ -z "$DCHILD" ] && DCHILD=$(ps -o pid= --ppid "$DPID" 2>/dev/null | head -n 1 | tr -d ' ')
+    [ -n "$DCHILD" ] && kill -TERM "$DCHILD" 2>/dev/null
+    for ((i = 0; i < 200; i++)); do kill -0 "$DPID" 2>/dev/null || break; sleep 0.05; done
+    gp_stop_pid "$DPID" 5; DPID="" DCHILD=""
     # System calls made after execve of the daemon (setpriv's own are before).
     awk -v d="$(basename "$GAITPREDICTD")" '
         !seen && index($0, "execve(") && index($0, d) { seen = 1; next }
