@@ -134,8 +134,10 @@ static gp_status set_string(struct acc *a, int id, const char *s, gp_api_error *
     if (id == F_VARIANT) {
         gp_zhao_variant v;
         if (gp_zhao_variant_from_name(s, &v) != GP_OK) {
+            char names[128];
+            gp_api_variants(names, sizeof names, 0);
             gp_api_error_set(err, 422, "invalid_value", "variant",
-                             "variant must be one of: pendulum, literal (got '%.32s')", s);
+                             "variant must be one of: %s (got '%.32s')", names, s);
             return GP_EVARIANT;
         }
         a->variant = v;
@@ -381,6 +383,28 @@ gp_status gp_api_parse_kv(const gp_api_kv *pairs, size_t n, gp_api_request *out,
     return acc_finish(&a, out, err);
 }
 
+void gp_api_variants(char *buf, size_t len, int json)
+{
+    if (buf == NULL || len == 0)
+        return;
+    size_t n = 0;
+    buf[0] = '\0';
+    if (json)
+        n += (size_t)snprintf(buf, len, "[");
+    for (int v = 0; v < GP_ZHAO_VARIANT_COUNT && n < len; v++) {
+        const char *name = gp_zhao_variant_name((gp_zhao_variant)v);
+        if (name == NULL)
+            continue;
+        int k = snprintf(buf + n, len - n, json ? "%s\"%s\"" : "%s%s",
+                         n > (json ? 1u : 0u) ? (json ? "," : ", ") : "", name);
+        if (k < 0)
+            break;
+        n += (size_t)k;
+    }
+    if (json && n < len)
+        snprintf(buf + n, len - n, "]");
+}
+
 /* ---- range errors in the client's unit ---------------------------------- */
 
 static int starts_with(const char *s, const char *prefix)
@@ -439,8 +463,10 @@ static void convert_field_error(const gp_api_request *req, gp_status st,
         unit = " (fraction of the gait cycle)";
         got = req->options.double_support_fraction;
     } else if (starts_with(name, "variant")) {
-        gp_api_error_set(err, 422, "invalid_value", "variant",
-                         "variant must be one of: pendulum, literal");
+        char names[128];
+        gp_api_variants(names, sizeof names, 0);
+        gp_api_error_set(err, 422, "invalid_value", "variant", "variant must be one of: %s",
+                         names);
         return;
     }
     /* Otherwise a field this layer does not know: the core's own words. */

@@ -9,8 +9,8 @@
  *
  * Field names carry their units. Inputs: leg_length_m | leg_length_cm,
  * body_mass_kg, cadence_steps_per_min | cadence_strides_per_s. Options:
- * samples, double_support_fraction, variant ("pendulum" | "literal"),
- * normalisation ("none" | "body_mass").
+ * samples, double_support_fraction, variant (gp_zhao_variant_name: e.g.
+ * "rollover", "pendulum", "literal"), normalisation ("none" | "body_mass").
  *
  * Depends on the core (gp_zhao.h, gp_units.h) and jansson, nothing above.
  * No global mutable state; every function is thread-safe.
@@ -153,6 +153,13 @@ char *gp_api_error_json(const gp_api_error *err, size_t *out_len);
 void gp_api_error_set(gp_api_error *err, int http_status, const char *code,
                       const char *field, const char *fmt, ...)
     __attribute__((format(printf, 5, 6)));
+
+/**
+ * The core's variant names, from gp_zhao_variant_name (never a copy of the
+ * list): json 0 gives "pendulum, literal, ...", json 1 a JSON array.
+ * Always NUL-terminates buf (truncating).
+ */
+void gp_api_variants(char *buf, size_t len, int json);
 
 /** The OpenAPI 3 document (static storage, NUL-terminated); *len its length. */
 const char *gp_api_openapi(size_t *len);

@@ -165,15 +165,17 @@ static enum MHD_Result h_health(gp_server *s, gp_req *r, struct MHD_Connection *
 static enum MHD_Result h_version(gp_server *s, gp_req *r, struct MHD_Connection *conn)
 {
     (void)s;
+    char variants[160];
+    gp_api_variants(variants, sizeof variants, 1);
     char *body = malloc(512);
     if (body == NULL)
         return MHD_NO;
     int n = snprintf(body, 512,
                      "{\"service\":\"gaitpredictd\",\"version\":\"%s\",\"api_version\":\"%s\","
                      "\"model\":{\"name\":\"%s\",\"version\":\"%s\","
-                     "\"variants\":[\"pendulum\",\"literal\"]}}\n",
+                     "\"variants\":%s}}\n",
                      GP_SERVICE_VERSION, GP_API_VERSION, GP_ZHAO_MODEL_NAME,
-                     GP_ZHAO_MODEL_VERSION);
+                     GP_ZHAO_MODEL_VERSION, variants);
     return gp_http_respond(r, conn, 200, "application/json", body, (size_t)n, NULL);
 }
 

@@ -34,6 +34,9 @@ static const struct flag {
 
 static void usage(FILE *f)
 {
+    char variants[128];
+    gp_api_variants(variants, sizeof variants, 0);
+    const char *dflt = gp_zhao_variant_name(gp_zhao_options_default().variant);
     fprintf(f,
             "usage: gaitpredict (--leg-length-m M | --leg-length-cm CM) --body-mass-kg KG\n"
             "                   (--cadence-steps-per-min SPM | --cadence-strides-per-s SPS)\n"
@@ -52,7 +55,8 @@ static void usage(FILE *f)
             "  --samples N                 points over the cycle, %d..%d (default 101)\n"
             "  --double-support F          each double-support phase / cycle, 0.04..0.2\n"
             "                              (default 0.12)\n"
-            "  --variant NAME              pendulum (default) or literal\n"
+            "  --variant NAME              one of: %s\n"
+            "                              (default %s)\n"
             "  --normalisation N           none (N*m, N; default) or body_mass\n"
             "                              (N*m/kg, percent of body weight)\n"
             "  --format F                  json (default) or csv\n"
@@ -62,7 +66,8 @@ static void usage(FILE *f)
             "Each flag sets the API field of the same name (--leg-length-cm sets\n"
             "leg_length_cm); errors name that field, its unit and the accepted range.\n"
             "Exit status: 0 success, 2 bad usage or input, 1 internal failure.\n",
-            GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, GP_ZHAO_SAMPLES_MIN, GP_API_SAMPLES_MAX);
+            GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, GP_ZHAO_SAMPLES_MIN, GP_API_SAMPLES_MAX,
+            variants, dflt != NULL ? dflt : "?");
 }
 
 static int fail_usage(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
