@@ -204,13 +204,32 @@ static void draw_panel(FILE *f, const svg_panel *p, double ox, double oy,
 #undef SY
 }
 
+/* Legend geometry, shared by draw_legend and the figure's height. */
+#define LEG_TITLE_DY 24.0
+#define LEG_ENTRY_DY 22.0
+#define LEG_NOTE_GAP 6.0
+#define LEG_NOTE_DY 15.0
+
+/** Baseline of the legend's last text line, relative to the cell's top. */
+static double legend_last_baseline(const svg_figure *fig)
+{
+    double y = PAD_T + 10.0 + LEG_TITLE_DY + LEG_ENTRY_DY * (double)fig->nlegend;
+    if (fig->legend_note != NULL && fig->legend_note[0] != '\0') {
+        size_t lines = 1;
+        for (const char *s = fig->legend_note; *s != '\0'; s++)
+            lines += s[0] == '\n' && s[1] != '\0';
+        return y + LEG_NOTE_GAP + LEG_NOTE_DY * (double)(lines - 1);
+    }
+    return y - LEG_ENTRY_DY;
+}
+
 static void draw_legend(FILE *f, const svg_figure *fig, double ox, double oy)
 {
     double x = ox + PAD_L, y = oy + PAD_T + 10.0;
     fprintf(f, "<g>\n<text x=\"%.2f\" y=\"%.2f\" font-size=\"13\" "
                "font-weight=\"bold\">Legend</text>\n",
             x, y);
-    y += 24.0;
+    y += LEG_TITLE_DY;
     for (size_t i = 0; i < fig->nlegend; i++) {
         const svg_style *s = &fig->legend[i];
         fprintf(f, "<line x1=\"%.2f\" y1=\"%.2f\" x2=\"%.2f\" y2=\"%.2f\" "
@@ -222,12 +241,12 @@ static void draw_legend(FILE *f, const svg_figure *fig, double ox, double oy)
                 y);
         put_text(f, s->label);
         fputs("</text>\n", f);
-        y += 22.0;
+        y += LEG_ENTRY_DY;
     }
     if (fig->legend_note != NULL) {
         /* split the note at '\n' into lines */
         const char *s = fig->legend_note;
-        y += 6.0;
+        y += LEG_NOTE_GAP;
         while (*s != '\0') {
             const char *e = strchr(s, '\n');
             size_t n = e ? (size_t)(e - s) : strlen(s);
@@ -241,7 +260,7 @@ static void draw_legend(FILE *f, const svg_figure *fig, double ox, double oy)
                     x, y);
             put_text(f, line);
             fputs("</text>\n", f);
-            y += 15.0;
+            y += LEG_NOTE_DY;
             s += n;
             if (*s == '\n')
                 s++;
@@ -257,6 +276,13 @@ int svg_write_figure(const char *path, const svg_figure *fig, char *err,
     size_t cells = fig->npanels + (fig->nlegend ? 1u : 0u);
     size_t rows = (cells + cols - 1) / cols;
     double W = PANEL_W * (double)cols, H = HEAD_H + PANEL_H * (double)rows;
+    if (fig->nlegend) {
+        /* a long legend note may run past its cell: grow the figure */
+        double bottom = HEAD_H + PANEL_H * (double)(fig->npanels / cols) +
+                        legend_last_baseline(fig) + 10.0;
+        if (bottom > H)
+            H = ceil(bottom);
+    }
     char tmp[4096];
     if ((size_t)snprintf(tmp, sizeof tmp, "%s.tmp", path) >= sizeof tmp) {
         vd_errorf(err, errlen, "%s: path too long", path);

@@ -1,17 +1,25 @@
 /**
  * @file validate.c
- * @brief `make validate`: the Zhao et al. (2026) predictor against the
- *        Fukuchi et al. (2018) walking data set; writes docs/validation.md
- *        and docs/figures/<condition>.svg and prints a compact summary.
+ * @brief `make validate`: the Zhao et al. (2026) predictor against measured
+ *        walking from two independent labs, the Fukuchi et al. (2018) data
+ *        set and OpenSim's example trial subject01_walk; writes
+ *        docs/validation.md and docs/figures/<condition>.svg and prints a
+ *        compact summary.
  *
- * Usage: validate --data DIR --out DIR [--dump DIR]
+ * Usage: validate --data DIR [--data-opensim DIR] --out DIR [--dump DIR]
+ *                 [--readme README.md]
  *
- * DIR/meta.json lists the conditions (file, subject's leg length and body
- * mass, cadence); every input comes from there, nothing is typed in here.
+ * --data DIR/meta.json lists the Fukuchi conditions (file, subject's leg
+ * length and body mass, cadence). --data-opensim DIR/meta.json describes the
+ * one OpenSim trial (body mass, static-marker leg lengths, stride times), and
+ * that trial becomes one more condition. Every input comes from those files;
+ * nothing is typed in here.
  * Each measured side is in its own gait cycle (from its own heel strike);
  * the model's cycle starts at left heel strike, so the model's right side
  * is shifted by half a cycle before it is compared. Units are converted
- * only through gp_units.h; agreement only through gp_stats.h.
+ * only through gp_units.h (except the OpenSim leg length's mm -> m, which
+ * gp_units.h lacks: MM_PER_M, in one place); agreement only through
+ * gp_stats.h.
  *
  * Exit status: 0 on success, 1 on any read, compute or write failure (with
  * a message naming the file and line), 2 on a usage error.
@@ -111,17 +119,35 @@ typedef struct variant_run {
     size_t closure_var;
 } variant_run;
 
+/** The measured data sets (folders with a meta.json) this program reads. */
+typedef enum dataset_kind { DS_FUKUCHI = 0, DS_OPENSIM, DS_COUNT } dataset_kind;
+
+static const char *const DATASET_NAME[DS_COUNT] = {"Fukuchi 2018 WBDS",
+                                                   "OpenSim subject01_walk"};
+
+typedef struct dataset {
+    int present;            /**< 0: not asked for on the command line */
+    const char *dir;        /**< as given on the command line */
+    char folder[256];       /**< its last path component, for the report */
+    vd_json meta;
+    uint64_t meta_fnv;
+    char extra_files[160];  /**< further fingerprinted files (", `x` fnv") */
+} dataset;
+
 typedef struct condition {
-    char id[128];        /**< file name without ".csv" and "_gaitcycle_101pts" */
-    char file[256];
+    char id[128];        /**< Fukuchi: file name without ".csv" and
+                              "_gaitcycle_101pts"; OpenSim: fixed */
+    dataset_kind ds;
+    size_t nfile;        /**< measured files: 1 (both sides) or 2 (per side) */
+    char file[NSIDE][256];
+    uint64_t fnv[NSIDE];
     long meta_line;      /**< line of the condition in meta.json */
-    long subject;
+    long subject;        /**< Fukuchi subject number (cross-check key) */
+    char subject_s[32];  /**< subject as shown in the tables */
     char cond[32];
     double speed_m_s;    /**< NaN if absent */
     double leg_m, mass_kg, height_m, cadence_spm, cadence_sps;
-    uint64_t fnv;
-    size_t bytes;
-    char crosscheck[160];
+    char crosscheck[200];
     double meas[NSIDE][NVAR][NS]; /**< each side in its own cycle */
     double meas_mean_v_bw, meas_mean_ap_bw;
     variant_run run[GP_ZHAO_VARIANT_COUNT];
@@ -214,7 +240,9 @@ static condition *read_meta(const vd_json *meta, const char *path, size_t *ncond
             free(c);
             return NULL;
         }
-        if (json_string(o, "file", path, i, ci->file, sizeof ci->file, err) ||
+        ci->ds = DS_FUKUCHI;
+        ci->nfile = 1;
+        if (json_string(o, "file", path, i, ci->file[0], sizeof ci->file[0], err) ||
             json_string(o, "condition", path, i, ci->cond, sizeof ci->cond, err) ||
             json_number(o, "subject", path, i, &subj, err) ||
             json_number(o, "cadence_steps_per_min", path, i, &ci->cadence_spm, err) ||
@@ -223,21 +251,22 @@ static condition *read_meta(const vd_json *meta, const char *path, size_t *ncond
             free(c);
             return NULL;
         }
-        if (strchr(ci->file, '/') != NULL) {
+        if (strchr(ci->file[0], '/') != NULL) {
             vd_errorf(err, VD_ERR_LEN, "%s:%ld: conditions[%zu]: file \"%s\" "
                       "must be a plain name in the data folder",
-                      path, o->line, i, ci->file);
+                      path, o->line, i, ci->file[0]);
             free(c);
             return NULL;
         }
         ci->subject = lround(subj);
+        snprintf(ci->subject_s, sizeof ci->subject_s, "%ld", ci->subject);
         if (json_number(anth, "height_m", path, i, &ci->height_m, err) != 0)
             ci->height_m = NAN;
         if (json_number(o, "treadmill_speed_m_s", path, i, &ci->speed_m_s, err) != 0)
             ci->speed_m_s = NAN;
         err[0] = '\0';
         ci->cadence_sps = gp_steps_per_min_to_strides_per_s(ci->cadence_spm);
-        make_id(ci->file, ci->id, sizeof ci->id);
+        make_id(ci->file[0], ci->id, sizeof ci->id);
     }
     *ncond = arr->count;
     return c;
@@ -296,46 +325,37 @@ static int crosscheck(condition *c, const vd_table *h2a, char *err)
 
 /* ---- measured curves ----------------------------------------------------- */
 
-static int read_measured(condition *c, const char *dir, char *err)
+/** Read a 101-row cycle file and check its gait_cycle_pct column is 0..100.
+ *  On success the caller frees t. */
+static int read_cycle_table(const char *path, vd_table *t, char *err)
 {
-    char path[4096];
-    vd_table t;
     double pct[NS + 1];
-    snprintf(path, sizeof path, "%s/%s", dir, c->file);
-    if (vd_table_read(path, &t, err, VD_ERR_LEN) != 0)
+    if (vd_table_read(path, t, err, VD_ERR_LEN) != 0)
         return -1;
-    c->fnv = t.fnv1a;
-    c->bytes = t.bytes;
-    if (t.nrows != NS) {
+    if (t->nrows != NS) {
         vd_errorf(err, VD_ERR_LEN, "%s: %zu data rows, expected %d (0..100 %%)",
-                  path, t.nrows, NS);
-        vd_table_free(&t);
+                  path, t->nrows, NS);
+        vd_table_free(t);
         return -1;
     }
-    if (vd_table_numeric(&t, "gait_cycle_pct", pct, err, VD_ERR_LEN) != 0) {
-        vd_table_free(&t);
+    if (vd_table_numeric(t, "gait_cycle_pct", pct, err, VD_ERR_LEN) != 0) {
+        vd_table_free(t);
         return -1;
     }
     for (size_t k = 0; k < NS; k++)
         if (!(fabs(pct[k] - (double)k) < 1e-9)) {
             vd_errorf(err, VD_ERR_LEN, "%s:%zu: gait_cycle_pct is %g, expected %zu",
-                      path, t.row_line[k], pct[k], k);
-            vd_table_free(&t);
+                      path, t->row_line[k], pct[k], k);
+            vd_table_free(t);
             return -1;
         }
-    for (size_t s = 0; s < NSIDE; s++)
-        for (size_t v = 0; v < NVAR; v++) {
-            char name[128];
-            snprintf(name, sizeof name, "%s_%s", SIDE_NAME[s], VARS[v].column);
-            if (vd_table_numeric(&t, name, c->meas[s][v], err, VD_ERR_LEN) != 0) {
-                vd_table_free(&t);
-                return -1;
-            }
-        }
-    vd_table_free(&t);
+    return 0;
+}
 
-    /* Total GRF in the left cycle: right foot's own-cycle sample (k+50) mod
-     * 100 is left-cycle sample k. A missing (NaN) foot force counts as 0. */
+/** Total GRF in the left cycle: right foot's own-cycle sample (k+50) mod
+ *  100 is left-cycle sample k. A missing (NaN) foot force counts as 0. */
+static void total_grf_means(condition *c)
+{
     double sv = 0.0, sa = 0.0;
     for (size_t k = 0; k < NP; k++) {
         size_t kr = (k + HALF) % NP;
@@ -346,6 +366,246 @@ static int read_measured(condition *c, const char *dir, char *err)
     }
     c->meas_mean_v_bw = sv / NP;
     c->meas_mean_ap_bw = sa / NP;
+}
+
+/** Fukuchi: one file, both sides, already in the comparison units and signs
+ *  (meta.json: hip flexion +, knee flexion +, internal extensor /
+ *  plantarflexor moments + in N·m/kg, GRF on the foot, up and forward +,
+ *  in BW). */
+static int read_measured(condition *c, const char *dir, char *err)
+{
+    char path[4096];
+    vd_table t;
+    snprintf(path, sizeof path, "%s/%s", dir, c->file[0]);
+    if (read_cycle_table(path, &t, err) != 0)
+        return -1;
+    c->fnv[0] = t.fnv1a;
+    for (size_t s = 0; s < NSIDE; s++)
+        for (size_t v = 0; v < NVAR; v++) {
+            char name[128];
+            snprintf(name, sizeof name, "%s_%s", SIDE_NAME[s], VARS[v].column);
+            if (vd_table_numeric(&t, name, c->meas[s][v], err, VD_ERR_LEN) != 0) {
+                vd_table_free(&t);
+                return -1;
+            }
+        }
+    vd_table_free(&t);
+    total_grf_means(c);
+    return 0;
+}
+
+/* ---- the OpenSim trial --------------------------------------------------- */
+
+/* The one place where millimetres become metres: gp_units.h has no mm
+ * conversion, and meta.json gives the static-marker leg lengths in mm. */
+#define MM_PER_M 1000.0
+
+/** The number at a dotted key path of a JSON object, e.g.
+ *  "subject.body_mass_kg"; an error names the file, line and path. */
+static int json_path_number(const vd_json *root, const char *file,
+                            const char *keys, double *out, char *err)
+{
+    char buf[256];
+    const vd_json *v = root;
+    if (strlen(keys) >= sizeof buf) {
+        vd_errorf(err, VD_ERR_LEN, "%s: key path too long", file);
+        return -1;
+    }
+    strcpy(buf, keys);
+    for (char *k = buf, *dot = NULL; v != NULL && k != NULL; k = dot) {
+        dot = strchr(k, '.');
+        if (dot != NULL)
+            *dot++ = '\0';
+        v = vd_json_get(v, k);
+    }
+    if (v == NULL || v->type != VD_JSON_NUMBER || !isfinite(v->number)) {
+        vd_errorf(err, VD_ERR_LEN, "%s:%ld: missing or non-numeric \"%s\"", file,
+                  v ? v->line : root->line, keys);
+        return -1;
+    }
+    *out = v->number;
+    return 0;
+}
+
+/**
+ * Where each compared variable (the order of VARS) comes from in the OpenSim
+ * cycle files: a native column, in OpenSim's own names and signs (meta.json
+ * units_and_conventions: native_angles, native_moments, grf), and the sign
+ * that turns it into the Fukuchi CSVs' convention. Angles stay in degrees;
+ * moments go N·m -> N·m/kg and forces N -> BW through gp_units.h with the
+ * body mass from meta.json. The files also carry columns already converted
+ * (named as VARS[].column); those are only a cross-check of this table.
+ */
+typedef struct opensim_col {
+    const char *native;
+    double sign;
+} opensim_col;
+
+static const opensim_col OPENSIM_COLS[NVAR] = {
+    /* hip_flexion: + = flexion, as Fukuchi's hip flexion. */
+    {"native_hip_flexion_deg", +1.0},
+    /* knee_angle: + = EXTENSION (flexion negative); Fukuchi: + = flexion. */
+    {"native_knee_angle_deg", -1.0},
+    /* hip_flexion_moment: net internal moment, + = flexor; Fukuchi: the
+     * internal moment with + = extensor. */
+    {"native_hip_flexion_moment_Nm", -1.0},
+    /* knee_angle_moment: + along + knee_angle (extension) = extensor, as
+     * Fukuchi's knee extensor moment. */
+    {"native_knee_angle_moment_Nm", +1.0},
+    /* ankle_angle_moment: + = dorsiflexor; Fukuchi: + = plantarflexor. */
+    {"native_ankle_angle_moment_Nm", -1.0},
+    /* Force of the ground on the foot, + = up, in N (Fukuchi: the same, in
+     * N/kg and BW). */
+    {"grf_vertical_N", +1.0},
+    /* Force of the ground on the foot, + = anterior (walking direction,
+     * propulsive), as Fukuchi's. */
+    {"grf_anterior_N", +1.0},
+};
+
+/** An OpenSim native value in the comparison unit and sign of VARS[v]. */
+static double opensim_to_unit(size_t v, double native, double mass_kg)
+{
+    double x = OPENSIM_COLS[v].sign * native;
+    switch (VARS[v].kind) {
+    case K_ANGLE: return x; /* already degrees */
+    case K_MOMENT: return gp_moment_per_kg(x, mass_kg);
+    default: return gp_force_to_bw(x, mass_kg);
+    }
+}
+
+static const char *const OPENSIM_FILE[NSIDE] = {"gaitcycle_left_101pts.csv",
+                                                "gaitcycle_right_101pts.csv"};
+
+/**
+ * The OpenSim trial as one condition: its inputs from meta.json (body mass;
+ * leg length = mean of the right and left static-marker ASIS-to-medial-
+ * malleolus distances; cadence from the mean of the right and left stride
+ * times) and its curves from the two per-side cycle files (each side in its
+ * own cycle, from its own heel strike, like Fukuchi's).
+ */
+static int read_opensim(condition *c, const dataset *d, char *err)
+{
+    char mpath[4096], path[4096];
+    const vd_json *m = &d->meta;
+    double leg_mm[NSIDE], stride_s[NSIDE], hs_s[NSIDE];
+    static const char *const CYCLE_KEY[NSIDE] = {"left_cycle", "right_cycle"};
+    static const char *const LEG_KEY[NSIDE] = {"L", "R"};
+    double worst_conv = 0.0, worst_time = 0.0;
+
+    snprintf(mpath, sizeof mpath, "%s/meta.json", d->dir);
+    memset(c, 0, sizeof *c);
+    c->ds = DS_OPENSIM;
+    c->nfile = NSIDE;
+    c->meta_line = m->line;
+    snprintf(c->id, sizeof c->id, "OpenSim_subject01");
+    snprintf(c->subject_s, sizeof c->subject_s, "subject01");
+    snprintf(c->cond, sizeof c->cond, "walk");
+
+    const vd_json *type = vd_json_get(vd_json_get(m, "trial"), "type");
+    if (type == NULL || type->type != VD_JSON_STRING ||
+        strncmp(type->string, "treadmill", 9) != 0) {
+        vd_errorf(err, VD_ERR_LEN, "%s:%ld: trial.type is not \"treadmill ...\"; "
+                  "the GRF-mean checks assume steady treadmill walking",
+                  mpath, type ? type->line : m->line);
+        return -1;
+    }
+    if (json_path_number(m, mpath, "subject.body_mass_kg", &c->mass_kg, err) != 0)
+        return -1;
+    for (size_t s = 0; s < NSIDE; s++) {
+        char key[160];
+        snprintf(key, sizeof key,
+                 "subject.leg_length_mm_static_markers.%s.ASIS_to_medial_malleolus_mm",
+                 LEG_KEY[s]);
+        if (json_path_number(m, mpath, key, &leg_mm[s], err) != 0)
+            return -1;
+        snprintf(key, sizeof key, "trial.%s.stride_time_s", CYCLE_KEY[s]);
+        if (json_path_number(m, mpath, key, &stride_s[s], err) != 0)
+            return -1;
+        snprintf(key, sizeof key, "trial.%s.heel_strike_s", CYCLE_KEY[s]);
+        if (json_path_number(m, mpath, key, &hs_s[s], err) != 0)
+            return -1;
+        if (!(stride_s[s] > 0.0)) {
+            vd_errorf(err, VD_ERR_LEN, "%s: trial.%s.stride_time_s is %g",
+                      mpath, CYCLE_KEY[s], stride_s[s]);
+            return -1;
+        }
+    }
+    if (json_path_number(m, mpath, "subject.height_m", &c->height_m, err) != 0)
+        c->height_m = NAN;
+    if (json_path_number(m, mpath, "trial.estimated_belt_speed_m_per_s",
+                         &c->speed_m_s, err) != 0)
+        c->speed_m_s = NAN;
+    err[0] = '\0';
+    /* Static-marker leg length (not a tape measure), mean of both legs. */
+    c->leg_m = 0.5 * (leg_mm[0] + leg_mm[1]) / MM_PER_M;
+    /* One stride per stride time: strides/s = 1 / mean stride time [s]. */
+    c->cadence_sps = 1.0 / (0.5 * (stride_s[0] + stride_s[1]));
+    c->cadence_spm = gp_strides_per_s_to_steps_per_min(c->cadence_sps);
+
+    for (size_t s = 0; s < NSIDE; s++) {
+        vd_table t;
+        double time_s[NS], native[NS], conv[NS];
+        snprintf(c->file[s], sizeof c->file[s], "%s", OPENSIM_FILE[s]);
+        snprintf(path, sizeof path, "%s/%s", d->dir, OPENSIM_FILE[s]);
+        if (read_cycle_table(path, &t, err) != 0)
+            return -1;
+        c->fnv[s] = t.fnv1a;
+        /* The file's cycle must be the one meta.json times (its time_s runs
+         * from this side's heel strike to the next). */
+        if (vd_table_numeric(&t, "time_s", time_s, err, VD_ERR_LEN) != 0) {
+            vd_table_free(&t);
+            return -1;
+        }
+        double dt0 = fabs(time_s[0] - hs_s[s]);
+        double dt1 = fabs(time_s[NP] - time_s[0] - stride_s[s]);
+        worst_time = fmax(worst_time, fmax(dt0, dt1));
+        if (!(dt0 < 1e-3 && dt1 < 1e-3)) {
+            vd_errorf(err, VD_ERR_LEN, "%s: time_s %.6f..%.6f s disagrees with "
+                      "meta.json trial.%s (heel strike %.6f s, stride %.6f s)",
+                      path, time_s[0], time_s[NP], CYCLE_KEY[s], hs_s[s],
+                      stride_s[s]);
+            vd_table_free(&t);
+            return -1;
+        }
+        for (size_t v = 0; v < NVAR; v++) {
+            if (vd_table_numeric(&t, OPENSIM_COLS[v].native, native, err,
+                                 VD_ERR_LEN) != 0 ||
+                vd_table_numeric(&t, VARS[v].column, conv, err, VD_ERR_LEN) != 0) {
+                vd_table_free(&t);
+                return -1;
+            }
+            double lo = INFINITY, hi = -INFINITY;
+            for (size_t k = 0; k < NS; k++) {
+                c->meas[s][v][k] = opensim_to_unit(v, native[k], c->mass_kg);
+                if (isfinite(conv[k])) {
+                    lo = fmin(lo, conv[k]);
+                    hi = fmax(hi, conv[k]);
+                }
+            }
+            /* Cross-check the sign table and units against the file's own
+             * converted column (written to 6 significant digits). */
+            for (size_t k = 0; k < NS; k++) {
+                double dif = fabs(c->meas[s][v][k] - conv[k]) / (hi - lo);
+                if (!(dif < 1e-4)) {
+                    vd_errorf(err, VD_ERR_LEN,
+                              "%s:%zu: %s converted from %s is %.6g, the "
+                              "file's column says %.6g (sign or unit?)",
+                              path, t.row_line[k], VARS[v].column,
+                              OPENSIM_COLS[v].native, c->meas[s][v][k], conv[k]);
+                    vd_table_free(&t);
+                    return -1;
+                }
+                worst_conv = fmax(worst_conv, dif);
+            }
+        }
+        vd_table_free(&t);
+    }
+    snprintf(c->crosscheck, sizeof c->crosscheck,
+             "native columns with the signs above agree with the files' "
+             "converted columns (max %.1g of range); time_s with meta.json "
+             "stride times (max %.1g s)",
+             worst_conv, worst_time);
+    total_grf_means(c);
     return 0;
 }
 
@@ -372,7 +632,7 @@ static int run_variant(condition *c, gp_zhao_variant var, void *storage,
         vd_errorf(err, VD_ERR_LEN,
                   "%s: gp_zhao_predict (variant %s, leg %g m, mass %g kg, "
                   "cadence %g strides/s): %s (field %s [%s] = %g, accepted %g..%g)",
-                  c->file, gp_zhao_variant_name(var), in.leg_length_m,
+                  c->id, gp_zhao_variant_name(var), in.leg_length_m,
                   in.body_mass_kg, in.cadence_strides_per_s, gp_strerror(st),
                   fe.field ? fe.field : "?", fe.unit ? fe.unit : "?", fe.value,
                   fe.min, fe.max);
@@ -380,7 +640,7 @@ static int run_variant(condition *c, gp_zhao_variant var, void *storage,
     }
     if (res.samples != NS) {
         vd_errorf(err, VD_ERR_LEN, "%s: gp_zhao_predict returned %zu samples, "
-                  "asked for %d", c->file, res.samples, NS);
+                  "asked for %d", c->id, res.samples, NS);
         return -1;
     }
     for (size_t v = 0; v < NVAR; v++) {
@@ -427,7 +687,7 @@ static int run_variant(condition *c, gp_zhao_variant var, void *storage,
             if (st != GP_OK) {
                 vd_errorf(err, VD_ERR_LEN,
                           "%s: gp_agreement_compute (variant %s, %s %s): %s",
-                          c->file, gp_zhao_variant_name(var), SIDE_NAME[s],
+                          c->id, gp_zhao_variant_name(var), SIDE_NAME[s],
                           VARS[v].title, gp_strerror(st));
                 return -1;
             }
@@ -478,12 +738,17 @@ typedef struct summary {
     double rrmse, rrmse_off, rho, rmse;
 } summary;
 
-static summary summarize(const condition *c, size_t nc, size_t var, size_t v)
+/** Mean over both sides of the conditions of data set `only` (DS_COUNT: of
+ *  all conditions); NaN if there are none. */
+static summary summarize_ds(const condition *c, size_t nc, size_t var, size_t v,
+                            dataset_kind only)
 {
     summary s = {0.0, 0.0, 0.0, 0.0};
     double n = 0.0;
     for (size_t i = 0; i < nc; i++)
         for (size_t side = 0; side < NSIDE; side++) {
+            if (only != DS_COUNT && c[i].ds != only)
+                continue;
             const gp_agreement *a = &c[i].run[var].ag[side][v];
             s.rrmse += a->rrmse;
             s.rrmse_off += a->rrmse_offset_removed;
@@ -498,28 +763,74 @@ static summary summarize(const condition *c, size_t nc, size_t var, size_t v)
     return s;
 }
 
+static summary summarize(const condition *c, size_t nc, size_t var, size_t v)
+{
+    return summarize_ds(c, nc, var, v, DS_COUNT);
+}
+
+static size_t count_ds(const condition *c, size_t nc, dataset_kind ds)
+{
+    size_t n = 0;
+    for (size_t i = 0; i < nc; i++)
+        n += c[i].ds == ds;
+    return n;
+}
+
+/** "4 conditions (3 Fukuchi 2018 WBDS, 1 OpenSim subject01_walk)". */
+static void describe_conditions(char *buf, size_t len, const condition *c,
+                                size_t nc)
+{
+    size_t used = (size_t)snprintf(buf, len, "%zu condition%s (", nc,
+                                   nc == 1 ? "" : "s");
+    const char *sep = "";
+    for (int d = 0; d < DS_COUNT && used < len; d++) {
+        size_t n = count_ds(c, nc, (dataset_kind)d);
+        if (n == 0)
+            continue;
+        used += (size_t)snprintf(buf + used, len - used, "%s%zu %s", sep, n,
+                                 DATASET_NAME[d]);
+        sep = ", ";
+    }
+    if (used < len)
+        snprintf(buf + used, len - used, ")");
+}
+
 static void print_summary(const condition *c, size_t nc, gp_zhao_variant def)
 {
-    printf("validate: %s %s against Fukuchi 2018 WBDS, %zu conditions x 2 sides\n",
-           GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, nc);
-    printf("mean rRMSE %% / rRMSE offset removed %% / rho (paper: rRMSE %% rho)\n");
-    printf("%-27s %14s", "variable", "paper rRMSE rho");
-    for (size_t var = 0; var < NVARIANT; var++) {
-        char h[64];
-        snprintf(h, sizeof h, "%s%s", gp_zhao_variant_name((gp_zhao_variant)var),
-                 var == (size_t)def ? " (default)" : "");
-        printf("  %23s", h);
-    }
-    printf("\n");
-    for (size_t v = 0; v < NVAR; v++) {
-        printf("%-27s %6.2f  %5.2f", VARS[v].title, VARS[v].paper_rrmse_pct,
-               VARS[v].paper_rho);
+    char what[160];
+    describe_conditions(what, sizeof what, c, nc);
+    printf("validate: %s %s against %s x 2 sides\n", GP_ZHAO_MODEL_NAME,
+           GP_ZHAO_MODEL_VERSION, what);
+    /* all conditions, then each data set that is present on its own */
+    for (int d = -1; d < DS_COUNT; d++) {
+        dataset_kind only = d < 0 ? DS_COUNT : (dataset_kind)d;
+        size_t n = d < 0 ? nc : count_ds(c, nc, only);
+        if (n == 0 || (d >= 0 && n == nc))
+            continue;
+        if (d < 0)
+            printf("mean over all %s x 2 sides:\n", what);
+        else
+            printf("mean over the %zu %s condition%s x 2 sides only:\n", n,
+                   DATASET_NAME[d], n == 1 ? "" : "s");
+        printf("mean rRMSE %% / rRMSE offset removed %% / rho (paper: rRMSE %% rho)\n");
+        printf("%-27s %14s", "variable", "paper rRMSE rho");
         for (size_t var = 0; var < NVARIANT; var++) {
-            summary s = summarize(c, nc, var, v);
-            printf("  %6.1f / %6.1f / %5.2f", 100.0 * s.rrmse,
-                   100.0 * s.rrmse_off, s.rho);
+            char h[64];
+            snprintf(h, sizeof h, "%s%s", gp_zhao_variant_name((gp_zhao_variant)var),
+                     var == (size_t)def ? " (default)" : "");
+            printf("  %23s", h);
         }
         printf("\n");
+        for (size_t v = 0; v < NVAR; v++) {
+            printf("%-27s %6.2f  %5.2f", VARS[v].title, VARS[v].paper_rrmse_pct,
+                   VARS[v].paper_rho);
+            for (size_t var = 0; var < NVARIANT; var++) {
+                summary s = summarize_ds(c, nc, var, v, only);
+                printf("  %6.1f / %6.1f / %5.2f", 100.0 * s.rrmse,
+                       100.0 * s.rrmse_off, s.rho);
+            }
+            printf("\n");
+        }
     }
     printf("model checks (fractions of the measured range): max |right(own "
            "cycle) - left| over samples 0..99; max |sample 100 - sample 0|\n");
@@ -596,9 +907,12 @@ static int write_readme_block(const char *path, const condition *c, size_t nc,
         return -1;
     }
     fwrite(text, 1, (size_t)(b - text), o);
+    char what[160];
+    describe_conditions(what, sizeof what, c, nc);
     fprintf(o, "%s\n", README_BEGIN);
-    fprintf(o, "Mean over %zu Fukuchi 2018 treadmill conditions x 2 sides (`docs/validation.md`); "
-               "%s %s.\n\n", nc, GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION);
+    fprintf(o, "Mean over %s of treadmill walking x 2 sides (`docs/validation.md`, "
+               "which also gives each data set on its own); %s %s.\n\n",
+            what, GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION);
     fprintf(o, "| variable | paper (Zhao 2026) rRMSE / rho |");
     for (size_t var = 0; var < NVARIANT; var++)
         fprintf(o, " %s%s rRMSE / rho |", gp_zhao_variant_name((gp_zhao_variant)var),
@@ -657,7 +971,7 @@ static svg_style variant_style(size_t var, gp_zhao_variant def)
     "Grey dotted verticals: the model's gait events\n"                        \
     "(right toe-off, right heel strike, left toe-off).\n"                     \
     "Model hip angle = thigh from vertical; measured =\n"                     \
-    "thigh relative to pelvis (pelvis tilted ~10 deg)."
+    "thigh relative to pelvis (offset: the lab's pelvis tilt)."
 #define NOTE_CLIPPED                                                           \
     NOTE "\nDotted curves far outside the measured range are\n"               \
          "clipped at the panel edges (see the tables)."
@@ -726,13 +1040,20 @@ static int write_figure(const condition *c, const char *path, gp_zhao_variant de
                                 ylabels[v], 0.0, 100.0, series[v], ns, vlines, 3};
     }
     snprintf(title, sizeof title,
-             "%s: Zhao 2026 (%s %s) vs Fukuchi 2018 WBDS", c->id,
-             GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION);
-    snprintf(subtitle, sizeof subtitle,
-             "subject %ld, %s: leg length %.3f m, body mass %.2f kg, cadence "
-             "%.2f steps/min (%.4f strides/s)",
-             c->subject, c->cond, c->leg_m, c->mass_kg, c->cadence_spm,
-             c->cadence_sps);
+             "%s: Zhao 2026 (%s %s) vs %s", c->id,
+             GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, DATASET_NAME[c->ds]);
+    if (c->ds == DS_OPENSIM) /* shorter wording: the line has to fit */
+        snprintf(subtitle, sizeof subtitle,
+                 "%s, %s: leg length %.3f m (static markers), mass %.2f kg, "
+                 "%.2f steps/min (%.4f strides/s)",
+                 c->subject_s, c->cond, c->leg_m, c->mass_kg, c->cadence_spm,
+                 c->cadence_sps);
+    else
+        snprintf(subtitle, sizeof subtitle,
+                 "subject %s, %s: leg length %.3f m, body mass %.2f kg, cadence "
+                 "%.2f steps/min (%.4f strides/s)",
+                 c->subject_s, c->cond, c->leg_m, c->mass_kg, c->cadence_spm,
+                 c->cadence_sps);
     svg_figure fig = {title, subtitle, panels, NVAR, 2, legend,
                       2 + NVARIANT,
                       clipped ? NOTE_CLIPPED : NOTE};
@@ -759,104 +1080,18 @@ static void fmt_num(char *buf, size_t n, double v, int prec)
         snprintf(buf, n, "%.*f", prec, fabs(v) < 0.5 * pow(10.0, -prec) ? 0.0 : v);
 }
 
-static int write_md(const char *path, const condition *c, size_t nc,
-                    const vd_json *meta, uint64_t meta_fnv, const char *h2a_note,
-                    gp_zhao_variant def, char *err)
+/** A string member of a data set's meta.json, or "(not given)". */
+static const char *meta_string(const dataset *d, const char *key)
 {
-    char tmp[4096];
-    if ((size_t)snprintf(tmp, sizeof tmp, "%s.tmp", path) >= sizeof tmp) {
-        vd_errorf(err, VD_ERR_LEN, "%s: path too long", path);
-        return -1;
-    }
-    FILE *f = fopen(tmp, "w");
-    if (f == NULL) {
-        vd_errorf(err, VD_ERR_LEN, "%s: cannot create: %s", tmp, strerror(errno));
-        return -1;
-    }
-    gp_zhao_options opt = gp_zhao_options_default();
-    const vd_json *src = vd_json_get(meta, "source_name");
-    const vd_json *lic = vd_json_get(meta, "licence");
-    const char *src_s = src && src->type == VD_JSON_STRING ? src->string : "(not given)";
-    const char *lic_s = lic && lic->type == VD_JSON_STRING ? lic->string : "(not given)";
+    const vd_json *v = vd_json_get(&d->meta, key);
+    return v && v->type == VD_JSON_STRING ? v->string : "(not given)";
+}
 
-    fprintf(f, "# Validation against measured walking\n\n");
-    fprintf(f, "<!-- GENERATED FILE: written by `make validate` "
-               "(tests/validation/validate.c). Never edit it by hand; change "
-               "the program or the model and regenerate. -->\n\n");
-    fprintf(f, "Generated by `make validate` (`tests/validation/validate.c`); "
-               "never hand-edited. It carries no date on purpose: it depends "
-               "only on the model and the inputs listed below, so the same "
-               "model and data give the same bytes.\n\n");
-    fprintf(f, "- Model: `%s` version `%s` (Zhao et al., PLoS One 2026, "
-               "e0338041), every variant; options from "
-               "`gp_zhao_options_default()` except `samples` = %d: double "
-               "support %.2f of the cycle, default variant `%s`.\n",
-            GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, NS,
-            opt.double_support_fraction, gp_zhao_variant_name(def));
-    fprintf(f, "- Data: ");
-    md_escape_pipes(f, src_s);
-    fprintf(f, ".\n- Licence: ");
-    md_escape_pipes(f, lic_s);
-    fprintf(f, "\n- Input files (folder `shared/data/fukuchi2018_wbds/`, "
-               "FNV-1a 64-bit fingerprints): `meta.json` %016llx",
-            (unsigned long long)meta_fnv);
-    for (size_t i = 0; i < nc; i++)
-        fprintf(f, ", `%s` %016llx", c[i].file, (unsigned long long)c[i].fnv);
-    fprintf(f, "%s.\n\n", h2a_note);
-
-    fprintf(f, "## Method\n\n");
-    fprintf(f,
-            "For every condition in `meta.json` the subject's leg length and "
-            "body mass and the condition's cadence (steps/min, converted to "
-            "strides/s by `gp_steps_per_min_to_strides_per_s`) are the only "
-            "inputs. The model is run with %d samples over 0..100 %% of its "
-            "cycle, which starts at left heel strike.\n\n"
-            "The measured curves are mean cycles with **each side normalised "
-            "to its own heel strike**. The model's left side is compared as "
-            "is; its right side is shifted by half a cycle (right heel strike "
-            "is at 50 %% of the model's cycle, so right-cycle sample k is "
-            "model sample (k+50) mod 100) and then compared with the measured "
-            "right side. Model outputs are converted only by `gp_units.h` "
-            "(`gp_rad_to_deg`, `gp_moment_per_kg`, `gp_force_to_bw`); the "
-            "measured moments are already N·m/kg and the `*_BW` GRF columns "
-            "are used. Agreement is `gp_agreement_compute` over all %d "
-            "samples: RMSE, rRMSE = RMSE / (max − min of the measured curve) "
-            "(the paper's eq. 18), rRMSE after removing the mean difference, "
-            "and Pearson's ρ. *Bias* is mean(predicted − measured). *Best "
-            "lag* is a diagnostic: the circular delay of the prediction, in "
-            "%% of the cycle, that maximises ρ (positive: the prediction runs "
-            "early), with that ρ.\n\n",
-            NS, NS);
-    fprintf(f,
-            "**Hip angle convention.** The model's hip angle is the thigh's "
-            "angle from the vertical (its pelvis is upright); Fukuchi's is "
-            "the thigh relative to the pelvis, and the pelvis tilts forward "
-            "by roughly 10° in walking. The levels therefore differ by about "
-            "that tilt while the shapes can agree; the offset-removed rRMSE "
-            "column is the fairer measure of the hip angle.\n\n");
-
-    fprintf(f, "## Inputs\n\n");
-    fprintf(f, "| condition | subject | trial | treadmill speed [m/s] | leg "
-               "length [m] | body mass [kg] | height [m] | cadence "
-               "[steps/min] | cadence [strides/s] | model period [s] | "
-               "inputs cross-check |\n");
-    fprintf(f, "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---|\n");
-    for (size_t i = 0; i < nc; i++) {
-        char sp[32], ht[32];
-        fmt_num(sp, sizeof sp, c[i].speed_m_s, 2);
-        fmt_num(ht, sizeof ht, c[i].height_m, 3);
-        fprintf(f, "| %s | %ld | %s | %s | %.3f | %.2f | %s | %.3f | %.4f | "
-                   "%.4f | %s |\n",
-                c[i].id, c[i].subject, c[i].cond, sp, c[i].leg_m, c[i].mass_kg,
-                ht, c[i].cadence_spm, c[i].cadence_sps, c[i].run[def].period_s,
-                c[i].crosscheck);
-    }
-
-    fprintf(f, "\n## Summary\n\n");
-    fprintf(f, "Mean over %zu conditions × 2 sides, beside the paper's figures "
-               "(Zhao et al. 2026, Tables 2-4: mean over its 4 test subjects; "
-               "its measurement and processing differ from this data set).\n\n",
-            nc);
+/** One summary table: rows = variables, per variant RMSE, rRMSE, rRMSE
+ *  offset removed and ρ, over the conditions of `only` (DS_COUNT: all). */
+static void md_summary_table(FILE *f, const condition *c, size_t nc,
+                             gp_zhao_variant def, dataset_kind only)
+{
     fprintf(f, "| variable | paper rRMSE %% | paper ρ |");
     for (size_t var = 0; var < NVARIANT; var++) {
         const char *n = gp_zhao_variant_name((gp_zhao_variant)var);
@@ -873,11 +1108,204 @@ static int write_md(const char *path, const condition *c, size_t nc,
         fprintf(f, "| %s [%s] | %.2f | %.2f |", VARS[v].title, VARS[v].unit,
                 VARS[v].paper_rrmse_pct, VARS[v].paper_rho);
         for (size_t var = 0; var < NVARIANT; var++) {
-            summary s = summarize(c, nc, var, v);
+            summary s = summarize_ds(c, nc, var, v, only);
             fprintf(f, " %.3f | %.1f | %.1f | %.2f |", s.rmse, 100.0 * s.rrmse,
                     100.0 * s.rrmse_off, s.rho);
         }
         fprintf(f, "\n");
+    }
+}
+
+static int write_md(const char *path, const condition *c, size_t nc,
+                    const dataset *ds, gp_zhao_variant def, char *err)
+{
+    char tmp[4096];
+    if ((size_t)snprintf(tmp, sizeof tmp, "%s.tmp", path) >= sizeof tmp) {
+        vd_errorf(err, VD_ERR_LEN, "%s: path too long", path);
+        return -1;
+    }
+    FILE *f = fopen(tmp, "w");
+    if (f == NULL) {
+        vd_errorf(err, VD_ERR_LEN, "%s: cannot create: %s", tmp, strerror(errno));
+        return -1;
+    }
+    gp_zhao_options opt = gp_zhao_options_default();
+    char what[160];
+    describe_conditions(what, sizeof what, c, nc);
+
+    fprintf(f, "# Validation against measured walking\n\n");
+    fprintf(f, "<!-- GENERATED FILE: written by `make validate` "
+               "(tests/validation/validate.c). Never edit it by hand; change "
+               "the program or the model and regenerate. -->\n\n");
+    fprintf(f, "Generated by `make validate` (`tests/validation/validate.c`); "
+               "never hand-edited. It carries no date on purpose: it depends "
+               "only on the model and the inputs listed below, so the same "
+               "model and data give the same bytes.\n\n");
+    fprintf(f, "- Model: `%s` version `%s` (Zhao et al., PLoS One 2026, "
+               "e0338041), every variant; options from "
+               "`gp_zhao_options_default()` except `samples` = %d: double "
+               "support %.2f of the cycle, default variant `%s`.\n",
+            GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, NS,
+            opt.double_support_fraction, gp_zhao_variant_name(def));
+    fprintf(f, "- Conditions: %s%s.\n", what,
+            ds[DS_FUKUCHI].present && ds[DS_OPENSIM].present
+                ? ", from two independent labs" : "");
+    for (int d = 0; d < DS_COUNT; d++) {
+        if (!ds[d].present)
+            continue;
+        fprintf(f, "- Data, %s: ", DATASET_NAME[d]);
+        md_escape_pipes(f, meta_string(&ds[d], "source_name"));
+        if (vd_json_get(&ds[d].meta, "repo") != NULL) {
+            fprintf(f, "; repository `");
+            md_escape_pipes(f, meta_string(&ds[d], "repo"));
+            fprintf(f, "` at commit `");
+            md_escape_pipes(f, meta_string(&ds[d], "commit"));
+            fprintf(f, "`");
+        }
+        fprintf(f, ".\n  - Licence: ");
+        md_escape_pipes(f, meta_string(&ds[d], "licence"));
+        fprintf(f, "\n  - Input files (folder `shared/data/%s/`, FNV-1a 64-bit "
+                   "fingerprints): `meta.json` %016llx",
+                ds[d].folder, (unsigned long long)ds[d].meta_fnv);
+        for (size_t i = 0; i < nc; i++)
+            for (size_t k = 0; k < c[i].nfile; k++)
+                if (c[i].ds == (dataset_kind)d)
+                    fprintf(f, ", `%s` %016llx", c[i].file[k],
+                            (unsigned long long)c[i].fnv[k]);
+        fprintf(f, "%s.\n", ds[d].extra_files);
+    }
+    fprintf(f, "\n");
+
+    fprintf(f, "## Method\n\n");
+    fprintf(f,
+            "For every condition the subject's leg length and body mass and "
+            "the cadence are the only inputs, all read from the data set's "
+            "`meta.json`:\n\n");
+    if (ds[DS_FUKUCHI].present)
+        fprintf(f,
+                "- *%s*: leg length and body mass from each condition's "
+                "`subject_anthropometrics`, cadence from "
+                "`cadence_steps_per_min` (steps/min, converted to strides/s "
+                "by `gp_steps_per_min_to_strides_per_s`); cross-checked "
+                "against the authors' table when it is present.\n",
+                DATASET_NAME[DS_FUKUCHI]);
+    if (ds[DS_OPENSIM].present) {
+        double opensim_speed = NAN;
+        for (size_t i = 0; i < nc; i++)
+            if (c[i].ds == DS_OPENSIM)
+                opensim_speed = c[i].speed_m_s;
+        fprintf(f,
+                "- *%s*: body mass `subject.body_mass_kg`; leg length the "
+                "mean of the right and left "
+                "`subject.leg_length_mm_static_markers.*.ASIS_to_medial_malleolus_mm` "
+                "(mm / %.0f), i.e. **derived from the static trial's skin "
+                "markers, not measured with a tape** as an anthropometric leg "
+                "length would be; cadence 1 / (mean of "
+                "`trial.right_cycle.stride_time_s` and "
+                "`trial.left_cycle.stride_time_s`) strides/s. The trial is "
+                "**treadmill walking at about %.2f m/s** (belt speed "
+                "estimated in `meta.json` from the heel marker, not reported "
+                "by the source), and each side is **one stride**, not a mean "
+                "over many strides as Fukuchi's curves are. Source "
+                "processing: ",
+                DATASET_NAME[DS_OPENSIM], MM_PER_M, opensim_speed);
+        md_escape_pipes(f, meta_string(&ds[DS_OPENSIM], "processing_by_source"));
+        fprintf(f, "\n");
+    }
+    fprintf(f,
+            "\nThe model is run with %d samples over 0..100 %% of its "
+            "cycle, which starts at left heel strike.\n\n"
+            "The measured curves are cycles with **each side normalised "
+            "to its own heel strike** (both data sets). The model's left side "
+            "is compared as is; its right side is shifted by half a cycle "
+            "(right heel strike is at 50 %% of the model's cycle, so "
+            "right-cycle sample k is model sample (k+50) mod 100) and then "
+            "compared with the measured right side. Model outputs are "
+            "converted only by `gp_units.h` (`gp_rad_to_deg`, "
+            "`gp_moment_per_kg`, `gp_force_to_bw`). Agreement is "
+            "`gp_agreement_compute` over all %d "
+            "samples: RMSE, rRMSE = RMSE / (max − min of the measured curve) "
+            "(the paper's eq. 18), rRMSE after removing the mean difference, "
+            "and Pearson's ρ. *Bias* is mean(predicted − measured). *Best "
+            "lag* is a diagnostic: the circular delay of the prediction, in "
+            "%% of the cycle, that maximises ρ (positive: the prediction runs "
+            "early), with that ρ.\n\n",
+            NS, NS);
+    fprintf(f,
+            "**Sign conventions of the measurements.** Compared as: hip and "
+            "knee flexion angle + = flexion (deg); net internal joint "
+            "moments, hip and knee + = extensor, ankle + = plantarflexor "
+            "(N·m/kg); GRF = force of the ground on the foot, vertical + = "
+            "up, anterior-posterior + = forward (propulsive), in body "
+            "weights.");
+    if (ds[DS_FUKUCHI].present)
+        fprintf(f, " %s: its CSV columns are already in these conventions "
+                   "and units (moments N·m/kg, `*_BW` GRF columns).",
+                DATASET_NAME[DS_FUKUCHI]);
+    if (ds[DS_OPENSIM].present)
+        fprintf(f, " %s: converted here from OpenSim's native columns: "
+                   "`hip_flexion` (+ = flexion) kept; `knee_angle` (+ = "
+                   "extension) negated; `hip_flexion_moment` (+ = flexor) "
+                   "negated; `knee_angle_moment` (+ = extensor) kept; "
+                   "`ankle_angle_moment` (+ = dorsiflexor) negated; moments "
+                   "N·m / body mass; GRF (on the foot, + up, + anterior, N) "
+                   "kept and divided by M g (g = 9.80665 m/s²). The result must "
+                   "agree with the files' own converted columns (the inputs "
+                   "cross-check says by how much).",
+                DATASET_NAME[DS_OPENSIM]);
+    fprintf(f, "\n\n");
+    fprintf(f,
+            "**Hip angle convention.** The model's hip angle is the thigh's "
+            "angle from the vertical (its pelvis is upright); the labs' "
+            "(Fukuchi's Visual3D angle, OpenSim's `hip_flexion` coordinate) "
+            "is the thigh relative to the pelvis, and the pelvis is tilted "
+            "in walking (Fukuchi's forward by roughly 10°). The levels "
+            "therefore differ by the tilt of each lab's pelvis frame while "
+            "the shapes can agree.");
+    if (ds[DS_OPENSIM].present)
+        fprintf(f, " That offset depends on the lab: the model's hip angle "
+                   "lies below Fukuchi's but above OpenSim's (the *bias* "
+                   "column), whose model pelvis frame is tilted the other "
+                   "way in this trial (OpenSim's `pelvis_tilt` coordinate is "
+                   "positive throughout).");
+    fprintf(f, " The offset-removed rRMSE column is the fairer measure of "
+               "the hip angle.\n\n");
+
+    fprintf(f, "## Inputs\n\n");
+    fprintf(f, "| condition | data set | subject | trial | treadmill speed "
+               "[m/s] | leg length [m] | body mass [kg] | height [m] | "
+               "cadence [steps/min] | cadence [strides/s] | model period [s] "
+               "| inputs cross-check |\n");
+    fprintf(f, "|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---|\n");
+    for (size_t i = 0; i < nc; i++) {
+        char sp[32], ht[32];
+        fmt_num(sp, sizeof sp, c[i].speed_m_s, 2);
+        fmt_num(ht, sizeof ht, c[i].height_m, 3);
+        fprintf(f, "| %s | %s | %s | %s | %s | %.3f | %.2f | %s | %.3f | %.4f "
+                   "| %.4f | %s |\n",
+                c[i].id, DATASET_NAME[c[i].ds], c[i].subject_s, c[i].cond, sp,
+                c[i].leg_m, c[i].mass_kg, ht, c[i].cadence_spm,
+                c[i].cadence_sps, c[i].run[def].period_s, c[i].crosscheck);
+    }
+
+    fprintf(f, "\n## Summary\n\n");
+    fprintf(f, "Mean over all %s × 2 sides, every condition and side "
+               "weighing the same, beside the paper's figures (Zhao et al. "
+               "2026, Tables 2-4: mean over its 4 test subjects; its "
+               "measurement and processing differ from these data sets).\n\n",
+            what);
+    md_summary_table(f, c, nc, def, DS_COUNT);
+
+    fprintf(f, "\n## Summary per data set\n\n");
+    fprintf(f, "The same means over the conditions of each data set on its "
+               "own.\n");
+    for (int d = 0; d < DS_COUNT; d++) {
+        size_t n = count_ds(c, nc, (dataset_kind)d);
+        if (n == 0)
+            continue;
+        fprintf(f, "\n### %s: %zu condition%s × 2 sides\n\n", DATASET_NAME[d],
+                n, n == 1 ? "" : "s");
+        md_summary_table(f, c, nc, def, (dataset_kind)d);
     }
 
     fprintf(f, "\n## Cycle means of the total GRF\n\n");
@@ -1042,11 +1470,27 @@ static int make_dir(const char *path, char *err)
     return 0;
 }
 
+/** The last component of a folder path ("../shared/data/x/" -> "x"). */
+static void folder_name(const char *dir, char *out, size_t len)
+{
+    size_t n = strlen(dir);
+    while (n > 1 && dir[n - 1] == '/')
+        n--;
+    size_t b = n;
+    while (b > 0 && dir[b - 1] != '/')
+        b--;
+    snprintf(out, len, "%.*s", (int)(n - b), dir + b);
+}
+
 static void usage(void)
 {
-    fprintf(stderr, "usage: validate --data DIR --out DIR [--dump DIR] [--readme README.md]\n"
+    fprintf(stderr, "usage: validate --data DIR [--data-opensim DIR] --out DIR "
+                    "[--dump DIR] [--readme README.md]\n"
                     "  reads DIR/meta.json and the CSVs it lists; writes "
                     "OUT/validation.md and OUT/figures/<condition>.svg;\n"
+                    "  --data-opensim adds OpenSim's subject01_walk trial "
+                    "(DIR/meta.json, DIR/gaitcycle_{left,right}_101pts.csv)\n"
+                    "  as one more condition;\n"
                     "  --dump also writes <condition>_compared.csv (measured "
                     "and predicted, each side in its own cycle);\n"
                     "  --readme rewrites the README's generated summary block\n");
@@ -1056,11 +1500,14 @@ static void usage(void)
 int main(int argc, char **argv)
 {
     const char *data = NULL, *out = NULL, *dump = NULL, *readme = NULL;
+    const char *data_opensim = NULL;
     char err[VD_ERR_LEN] = "";
     char path[4096];
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--data") == 0 && i + 1 < argc)
             data = argv[++i];
+        else if (strcmp(argv[i], "--data-opensim") == 0 && i + 1 < argc)
+            data_opensim = argv[++i];
         else if (strcmp(argv[i], "--out") == 0 && i + 1 < argc)
             out = argv[++i];
         else if (strcmp(argv[i], "--dump") == 0 && i + 1 < argc)
@@ -1073,34 +1520,50 @@ int main(int argc, char **argv)
     if (data == NULL || out == NULL)
         usage();
     if (strlen(data) > 3000 || strlen(out) > 3000 ||
-        (dump != NULL && strlen(dump) > 3000))
-        die("--data or --out path too long");
+        (dump != NULL && strlen(dump) > 3000) ||
+        (data_opensim != NULL && strlen(data_opensim) > 3000))
+        die("--data, --data-opensim or --out path too long");
 
-    vd_json meta;
-    uint64_t meta_fnv = 0;
+    dataset ds[DS_COUNT];
+    memset(ds, 0, sizeof ds);
+    ds[DS_FUKUCHI].dir = data;
+    ds[DS_OPENSIM].dir = data_opensim;
+    for (int d = 0; d < DS_COUNT; d++) {
+        if (ds[d].dir == NULL)
+            continue;
+        ds[d].present = 1;
+        folder_name(ds[d].dir, ds[d].folder, sizeof ds[d].folder);
+        snprintf(path, sizeof path, "%s/meta.json", ds[d].dir);
+        if (vd_json_read(path, &ds[d].meta, &ds[d].meta_fnv, err, sizeof err) != 0)
+            die(err);
+    }
+    size_t nfk = 0;
     snprintf(path, sizeof path, "%s/meta.json", data);
-    if (vd_json_read(path, &meta, &meta_fnv, err, sizeof err) != 0)
+    condition *fk = read_meta(&ds[DS_FUKUCHI].meta, path, &nfk, err);
+    if (fk == NULL)
         die(err);
-    size_t nc = 0;
-    condition *c = read_meta(&meta, path, &nc, err);
+    /* the Fukuchi conditions, then (with --data-opensim) the OpenSim one */
+    size_t nc = nfk + (size_t)ds[DS_OPENSIM].present;
+    condition *c = realloc(fk, nc * sizeof *c);
     if (c == NULL)
+        die("out of memory");
+    if (ds[DS_OPENSIM].present && read_opensim(&c[nfk], &ds[DS_OPENSIM], err) != 0)
         die(err);
 
-    /* optional cross-check of the inputs against the authors' table */
+    /* optional cross-check of the Fukuchi inputs against the authors' table */
     vd_table h2a;
-    char h2a_note[128] = "";
     snprintf(path, sizeof path, "%s/subjects_speeds_cadence_h2a.csv", data);
     if (vd_table_read(path, &h2a, err, sizeof err) == 0) {
-        snprintf(h2a_note, sizeof h2a_note,
+        snprintf(ds[DS_FUKUCHI].extra_files, sizeof ds[DS_FUKUCHI].extra_files,
                  ", `subjects_speeds_cadence_h2a.csv` %016llx (cross-check only)",
                  (unsigned long long)h2a.fnv1a);
-        for (size_t i = 0; i < nc; i++)
+        for (size_t i = 0; i < nfk; i++)
             if (crosscheck(&c[i], &h2a, err) != 0)
                 die(err);
         vd_table_free(&h2a);
     } else {
         fprintf(stderr, "validate: note: %s; inputs not cross-checked\n", err);
-        for (size_t i = 0; i < nc; i++)
+        for (size_t i = 0; i < nfk; i++)
             snprintf(c[i].crosscheck, sizeof c[i].crosscheck, "not cross-checked");
     }
 
@@ -1118,7 +1581,7 @@ int main(int argc, char **argv)
         }
 
     for (size_t i = 0; i < nc; i++) {
-        if (read_measured(&c[i], data, err) != 0)
+        if (c[i].ds == DS_FUKUCHI && read_measured(&c[i], data, err) != 0)
             die(err);
         for (size_t var = 0; var < NVARIANT; var++)
             if (run_variant(&c[i], (gp_zhao_variant)var, storage, bytes, err) != 0)
@@ -1144,7 +1607,7 @@ int main(int argc, char **argv)
                 die(err);
     }
     snprintf(path, sizeof path, "%s/validation.md", out);
-    if (write_md(path, c, nc, &meta, meta_fnv, h2a_note, def, err) != 0)
+    if (write_md(path, c, nc, ds, def, err) != 0)
         die(err);
 
     if (readme != NULL && write_readme_block(readme, c, nc, def, err) != 0)
@@ -1153,6 +1616,7 @@ int main(int argc, char **argv)
     printf("wrote %s and %zu figures in %s/figures/%s%s\n", path, nc, out,
            readme ? ", and the summary in " : "", readme ? readme : "");
     free(c);
-    vd_json_free(&meta);
+    for (int d = 0; d < DS_COUNT; d++)
+        vd_json_free(&ds[d].meta);
     return 0;
 }
