@@ -1,0 +1,78 @@
+#!/bin/sh
+# The gaitpredict command-line tool: JSON and CSV out, the same document
+# as the API, one-line errors naming field, unit and range, exit codes.
+here=$(dirname "$0")
+. "$here/../daemon/lib.sh"
+: "${CLI:?set CLI to the gaitpredict binary}"
+
+IN='--leg-length-cm 92 --body-mass-kg 72 --cadence-steps-per-min 110'
+
+t_json() {
+    "$CLI" $IN --samples 11 >"$T/out.json" 2>"$T/err" || return 1
+    [ ! -s "$T/err" ] && grep -q '^{"cached":false,"api_version":"v1","model":{"name":"zhao2026"' "$T/out.json" &&
+        grep -q '"leg_length_m":0.92000000000000004' "$T/out.json" &&
+        grep -q '"hip_flexion_deg":\[' "$T/out.json"
+}
+t_equals_flag_form() {
+    "$CLI" --leg-length-m=0.92 --body-mass-kg=72 --cadence-strides-per-s=0.9166666666666666 \
+        --samples=11 >"$T/out2.json" || return 1
+    grep -q '"samples":11' "$T/out2.json"
+}
+t_csv() {
+    "$CLI" $IN --samples 7 --format csv --normalisation body_mass >"$T/out.csv" || return 1
+    head -1 "$T/out.csv" | grep -q '^cycle_fraction,time_s,phase,left_hip_flexion_deg,.*left_hip_extensor_moment_Nm_per_kg,.*grf_total_vertical_percent_bw' &&
+        [ "$(wc -l <"$T/out.csv")" -eq 8 ]
+}
+t_variant_option() {
+    "$CLI" $IN --samples 5 --variant literal --double-support 0.1 >"$T/lit.json" || return 1
+    grep -q '"variant":"literal"' "$T/lit.json" && grep -q '"double_support_fraction":0.10000000000000001' "$T/lit.json"
+}
+expect_error() { # expect_error "message part" args...
+    want=$1
+    shift
+    "$CLI" "$@" >"$T/out" 2>"$T/err"
+    rc=$?
+    [ $rc -eq 2 ] || { echo "exit $rc for: $*"; return 1; }
+    [ ! -s "$T/out" ] && [ "$(wc -l <"$T/err")" -eq 1 ] && grep -q -- "$want" "$T/err" ||
+        { echo "stderr: $(cat "$T/err")"; return 1; }
+}
+t_range_errors_in_given_unit() {
+    expect_error 'leg_length_cm must be between 60 and 120 cm (got 200)' \
+        --leg-length-cm 200 --body-mass-kg 72 --cadence-steps-per-min 110 &&
+        expect_error 'leg_length_m must be between 0.6 and 1.2 m' \
+            --leg-length-m 92 --body-mass-kg 72 --cadence-steps-per-min 110 &&
+        expect_error 'cadence_steps_per_min must be between 60 and 180 steps/min' \
+            --leg-length-cm 92 --body-mass-kg 72 --cadence-steps-per-min 20 &&
+        expect_error 'cadence_strides_per_s must be between 0.5 and 1.5 strides/s' \
+            --leg-length-cm 92 --body-mass-kg 72 --cadence-strides-per-s 3 &&
+        expect_error 'body_mass_kg must be between 30 and 250 kg' \
+            --leg-length-cm 92 --body-mass-kg 7 --cadence-steps-per-min 110 &&
+        expect_error 'samples must be an integer between 3 and 10001' $IN --samples 2
+}
+t_usage_errors() {
+    expect_error 'body_mass_kg is required' --leg-length-cm 92 --cadence-steps-per-min 110 &&
+        expect_error 'give either leg_length_m or leg_length_cm' $IN --leg-length-m 0.9 &&
+        expect_error 'given more than once' $IN --body-mass-kg 80 &&
+        expect_error "unknown option '--height-m'" $IN --height-m 1.8 &&
+        expect_error 'needs a value' $IN --samples &&
+        expect_error 'must be a finite decimal number' --leg-length-cm 92 --body-mass-kg abc --cadence-steps-per-min 110 &&
+        expect_error '--format must be json or csv' $IN --format xml &&
+        expect_error 'variant must be one of: ' $IN --variant quantum
+}
+t_help() {
+    "$CLI" --help >"$T/help" || return 1
+    for f in leg-length-m leg-length-cm body-mass-kg cadence-steps-per-min cadence-strides-per-s \
+        samples double-support variant format; do
+        grep -q -- "--$f" "$T/help" || { echo "--help lacks --$f"; return 1; }
+    done
+    "$CLI" --version | grep -q zhao2026
+}
+
+check cli_json t_json
+check cli_equals_flag_form t_equals_flag_form
+check cli_csv t_csv
+check cli_variant_option t_variant_option
+check cli_range_errors_in_given_unit t_range_errors_in_given_unit
+check cli_usage_errors t_usage_errors
+check cli_help t_help
+finish
