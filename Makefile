@@ -83,7 +83,7 @@ $(VALIDATE_BIN): $(BUILD)/tests/validation/validate.o $(BUILD)/tests/validation/
 
 # other models' validation programs add their phony targets to VALIDATE_EXTRA
 validate: $(VALIDATE_BIN) $(VALIDATE_EXTRA)
-	$(VALIDATE_BIN) --data $(SHARED)/data/fukuchi2018_wbds --out docs --readme README.md
+	$(VALIDATE_BIN) --data $(SHARED)/data/fukuchi2018_wbds --data-opensim $(SHARED)/data/opensim_subject01_walk --out docs --readme README.md
 
 # ---- benchmark -----------------------------------------------------------
 BENCH_BIN := $(BUILD)/tests/bench_core
