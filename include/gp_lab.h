@@ -224,7 +224,8 @@ gp_status gp_lab_table_parse(const void *buf, size_t len, gp_lab_table **out,
 /**
  * Markers from a CSV-style table: a time column "time_s", then for each
  * marker three columns "<name>_x_<u>", "<name>_y_<u>", "<name>_z_<u>" with
- * u in {m, cm, mm}. Other columns are ignored. Rate from 1 / median step of
+ * u in {m, cm, mm}; a missing z column (planar data) gives z = 0. Other
+ * columns are ignored. Rate from the mean step of
  * time. Frame from the "vertical_axis"/"forward_axis" keys.
  */
 gp_status gp_lab_markers_from_table(const gp_lab_table *t,
