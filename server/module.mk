@@ -22,5 +22,19 @@ DAEMON_TESTS := $(sort $(wildcard tests/daemon/test_*.sh))
 daemon-test: $(SERVER_BIN) $(CLI_BIN)
 	@GAITPREDICTD=$(SERVER_BIN) tests/run_tests.sh $(DAEMON_TESTS)
 
+# The same tests with the daemon under valgrind (not part of `make test`:
+# ~3x slower; run it before a release).
+.PHONY: daemon-valgrind
+daemon-valgrind: $(SERVER_BIN) $(CLI_BIN)
+	@GAITPREDICTD_REAL=$(SERVER_BIN) GAITPREDICTD=tests/daemon/valgrind-daemon.sh \
+	    tests/run_tests.sh $(DAEMON_TESTS)
+
 TEST_TARGETS += daemon-test
-SAN_TEST_TARGETS += daemon-test
+SAN_# The same tests with the daemon under valgrind (not part of `make test`:
+# ~3x slower; run it before a release).
+.PHONY: daemon-valgrind
+daemon-valgrind: $(SERVER_BIN) $(CLI_BIN)
+	@GAITPREDICTD_REAL=$(SERVER_BIN) GAITPREDICTD=tests/daemon/valgrind-daemon.sh \
+	    tests/run_tests.sh $(DAEMON_TESTS)
+
+TEST_TARGETS += daemon-test
