@@ -30,11 +30,4 @@ daemon-valgrind: $(SERVER_BIN) $(CLI_BIN)
 	    tests/run_tests.sh $(DAEMON_TESTS)
 
 TEST_TARGETS += daemon-test
-SAN_# The same tests with the daemon under valgrind (not part of `make test`:
-# ~3x slower; run it before a release).
-.PHONY: daemon-valgrind
-daemon-valgrind: $(SERVER_BIN) $(CLI_BIN)
-	@GAITPREDICTD_REAL=$(SERVER_BIN) GAITPREDICTD=tests/daemon/valgrind-daemon.sh \
-	    tests/run_tests.sh $(DAEMON_TESTS)
-
-TEST_TARGETS += daemon-test
+SAN_TEST_TARGETS += daemon-test
