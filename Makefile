@@ -105,8 +105,8 @@ valgrind: $(UNIT_BIN)
 # `make test`: everything, once normally, once under ASan+UBSan (core unit
 # tests), and the tests of every layer that registers TEST_TARGETS.
 test: check-layers all
-	@$(MAKE) --no-print-directory unit-test $(TEST_TARGETS) 2>&1 | tee $(BUILD)/test-normal.log
-	@$(MAKE) --no-print-directory BUILD=$(BUILD)/san SAN=1 OPT=-O1 unit-test $(SAN_TEST_TARGETS) 2>&1 | tee $(BUILD)/test-san.log
+	@{ $(MAKE) --no-print-directory unit-test $(TEST_TARGETS); echo "== make exit $$?"; } 2>&1 | tee $(BUILD)/test-normal.log
+	@{ $(MAKE) --no-print-directory BUILD=$(BUILD)/san SAN=1 OPT=-O1 unit-test $(SAN_TEST_TARGETS); echo "== make exit $$?"; } 2>&1 | tee $(BUILD)/test-san.log
 	@tests/summarize.sh $(BUILD)/test-normal.log $(BUILD)/test-san.log
 
 # `make fuzz`: long libFuzzer runs of every harness that registers in
