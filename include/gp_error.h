@@ -27,7 +27,10 @@ const char *gp_strerror(gp_status status);
  * to static storage.
  */
 typedef struct gp_field_error {
-    const char *field; /**< canonical field name, e.g. "leg_length" */
+    const char *field; /**< canonical field name; for the Zhao model exactly one of
+                            "leg_length" (m), "body_mass" (kg), "cadence" (strides/s),
+                            "samples" (count), "double_support_fraction" (fraction),
+                            "variant" (name) */
     const char *unit;  /**< SI unit of the canonical field, e.g. "m" */
     double min;        /**< smallest accepted value (inclusive) */
     double max;        /**< largest accepted value (inclusive) */

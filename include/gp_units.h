@@ -12,6 +12,9 @@
 double gp_steps_per_min_to_strides_per_s(double steps_per_min);
 double gp_strides_per_s_to_steps_per_min(double strides_per_s);
 double gp_cm_to_m(double cm);
+double gp_m_to_cm(double m);
+double gp_m_to_in(double m);
+double gp_kg_to_lb(double kg);
 double gp_in_to_m(double in);
 double gp_lb_to_kg(double lb);
 double gp_rad_to_deg(double rad);

@@ -11,7 +11,10 @@
 double gp_steps_per_min_to_strides_per_s(double steps_per_min) { return steps_per_min / 120.0; }
 double gp_strides_per_s_to_steps_per_min(double strides_per_s) { return strides_per_s * 120.0; }
 double gp_cm_to_m(double cm) { return cm / 100.0; }
+double gp_m_to_cm(double m) { return m * 100.0; }
 double gp_in_to_m(double in) { return in * 0.0254; }       /* exact, 1959 */
+double gp_m_to_in(double m) { return m / 0.0254; }
+double gp_kg_to_lb(double kg) { return kg / 0.45359237; }
 double gp_lb_to_kg(double lb) { return lb * 0.45359237; }   /* exact, 1959 */
 double gp_rad_to_deg(double rad) { return rad * (180.0 / GP_PI); }
 double gp_deg_to_rad(double deg) { return deg * (GP_PI / 180.0); }

@@ -23,6 +23,9 @@ static void test_units(void **state)
     TU_NEAR(gp_steps_per_min_to_strides_per_s(120.0), 1.0, 1e-12);
     TU_NEAR(gp_strides_per_s_to_steps_per_min(0.9), 108.0, 1e-12);
     TU_NEAR(gp_cm_to_m(89.0), 0.89, 1e-12);
+    TU_NEAR(gp_m_to_cm(0.89), 89.0, 1e-12);
+    TU_NEAR(gp_m_to_in(0.0254), 1.0, 1e-12);
+    TU_NEAR(gp_kg_to_lb(0.45359237), 1.0, 1e-12);
     TU_NEAR(gp_in_to_m(1.0), 0.0254, 1e-12);
     TU_NEAR(gp_lb_to_kg(1.0), 0.45359237, 1e-12);
     TU_NEAR(gp_rad_to_deg(GP_PI / 2.0), 90.0, 1e-12);
