@@ -125,6 +125,15 @@ typedef struct gp_zhao_side {
 /** Number of gp_zhao_side series. */
 #define GP_ZHAO_SIDE_SERIES 7
 
+/** Series `index` (0 .. GP_ZHAO_SIDE_SERIES-1, in the order of
+ *  gp_zhao_side's fields) of a side, or NULL for a bad index. */
+const double *gp_zhao_side_series(const gp_zhao_side *side, size_t index);
+/** Its base name ("hip_flexion", "knee_flexion", "hip_extensor_moment",
+ *  "knee_extensor_moment", "ankle_plantarflexor_moment", "grf_vertical",
+ *  "grf_anterior") and SI unit ("rad", "N*m", "N"); NULL for a bad index. */
+const char *gp_zhao_side_series_name(size_t index);
+const char *gp_zhao_side_series_unit(size_t index);
+
 /**
  * A prediction. Bind it to caller storage with gp_zhao_result_bind; the
  * series then point into that storage (no ownership is taken).

@@ -710,6 +710,41 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
 
 /* ---- a whole cycle ----------------------------------------------------- */
 
+static const struct {
+    const char *name, *unit;
+} side_series_info[GP_ZHAO_SIDE_SERIES] = {
+    {"hip_flexion", "rad"},           {"knee_flexion", "rad"},
+    {"hip_extensor_moment", "N*m"},   {"knee_extensor_moment", "N*m"},
+    {"ankle_plantarflexor_moment", "N*m"}, {"grf_vertical", "N"},
+    {"grf_anterior", "N"},
+};
+
+const double *gp_zhao_side_series(const gp_zhao_side *side, size_t index)
+{
+    if (!side)
+        return NULL;
+    switch (index) {
+    case 0: return side->hip_flexion_rad;
+    case 1: return side->knee_flexion_rad;
+    case 2: return side->hip_extensor_moment_Nm;
+    case 3: return side->knee_extensor_moment_Nm;
+    case 4: return side->ankle_plantarflexor_moment_Nm;
+    case 5: return side->grf_vertical_N;
+    case 6: return side->grf_anterior_N;
+    default: return NULL;
+    }
+}
+
+const char *gp_zhao_side_series_name(size_t index)
+{
+    return index < GP_ZHAO_SIDE_SERIES ? side_series_info[index].name : NULL;
+}
+
+const char *gp_zhao_side_series_unit(size_t index)
+{
+    return index < GP_ZHAO_SIDE_SERIES ? side_series_info[index].unit : NULL;
+}
+
 size_t gp_zhao_result_bytes(size_t samples)
 {
     const size_t doubles = 2 + 2 * GP_ZHAO_SIDE_SERIES + 2;

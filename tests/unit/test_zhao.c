@@ -286,21 +286,18 @@ static void test_right_is_left_half_cycle_later(void **state)
             tu_result t;
             tu_predict(&in, &opt, &t);
             const size_t n = ns[q], per = n - 1, half = per / 2;
-            const double *L[GP_ZHAO_SIDE_SERIES] = {
-                t.r.left.hip_flexion_rad, t.r.left.knee_flexion_rad,
-                t.r.left.hip_extensor_moment_Nm, t.r.left.knee_extensor_moment_Nm,
-                t.r.left.ankle_plantarflexor_moment_Nm, t.r.left.grf_vertical_N,
-                t.r.left.grf_anterior_N};
-            const double *R[GP_ZHAO_SIDE_SERIES] = {
-                t.r.right.hip_flexion_rad, t.r.right.knee_flexion_rad,
-                t.r.right.hip_extensor_moment_Nm, t.r.right.knee_extensor_moment_Nm,
-                t.r.right.ankle_plantarflexor_moment_Nm, t.r.right.grf_vertical_N,
-                t.r.right.grf_anterior_N};
-            for (int sr = 0; sr < GP_ZHAO_SIDE_SERIES; sr++) {
-                const double tol = 1e-9 * tu_max_abs(L[sr], n);
+            for (size_t sr = 0; sr < GP_ZHAO_SIDE_SERIES; sr++) {
+                const double *L = gp_zhao_side_series(&t.r.left, sr);
+                const double *R = gp_zhao_side_series(&t.r.right, sr);
+                assert_non_null(L);
+                assert_non_null(gp_zhao_side_series_name(sr));
+                assert_non_null(gp_zhao_side_series_unit(sr));
+                const double tol = 1e-9 * tu_max_abs(L, n);
                 for (size_t k = 0; k < n; k++)
-                    TU_NEAR(R[sr][k], L[sr][(k + half) % per], tol);
+                    TU_NEAR(R[k], L[(k + half) % per], tol);
             }
+            assert_null(gp_zhao_side_series(&t.r.left, GP_ZHAO_SIDE_SERIES));
+            assert_null(gp_zhao_side_series_name(GP_ZHAO_SIDE_SERIES));
             tu_result_free(&t);
         }
     }

@@ -79,15 +79,7 @@ static const char *const SIDE_NAME[NSIDE] = {"left", "right"};
 /** The model series of variable `var` of one side (SI). */
 static const double *side_series(const gp_zhao_side *s, size_t var)
 {
-    switch (var) {
-    case 0: return s->hip_flexion_rad;
-    case 1: return s->knee_flexion_rad;
-    case 2: return s->hip_extensor_moment_Nm;
-    case 3: return s->knee_extensor_moment_Nm;
-    case 4: return s->ankle_plantarflexor_moment_Nm;
-    case 5: return s->grf_vertical_N;
-    default: return s->grf_anterior_N;
-    }
+    return gp_zhao_side_series(s, var);
 }
 
 /** SI model value to the comparison unit: the only conversion, gp_units.h. */
