@@ -103,6 +103,14 @@ gp_vec2 gp_segment_axis(double theta_rad);
 gp_point gp_point_on_segment(const gp_point *proximal, const gp_angle *angle,
                              double d_m);
 
+/**
+ * Whole-body Newton equation: the external force a system of n bodies
+ * needs, sum_k m_k (a_k - g) with g = (0, -GP_GRAVITY_M_S2), i.e. the total
+ * ground reaction when the ground is the only other external load.
+ * mass_kg[k] and com_acc[k] (centre-of-mass accelerations) for k < n.
+ */
+gp_vec2 gp_body_newton(const double *mass_kg, const gp_vec2 *com_acc, size_t n);
+
 /** z component of the planar cross product a x b. */
 double gp_cross(gp_vec2 a, gp_vec2 b);
 

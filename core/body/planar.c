@@ -17,6 +17,16 @@ gp_vec2 gp_segment_axis(double theta_rad)
 
 double gp_cross(gp_vec2 a, gp_vec2 b) { return a.x * b.y - a.y * b.x; }
 
+gp_vec2 gp_body_newton(const double *mass_kg, const gp_vec2 *com_acc, size_t n)
+{
+    gp_vec2 f = {0.0, 0.0};
+    for (size_t k = 0; k < n; k++) {
+        f.x += mass_kg[k] * com_acc[k].x;
+        f.y += mass_kg[k] * (com_acc[k].y + GP_GRAVITY_M_S2);
+    }
+    return f;
+}
+
 gp_pose gp_pose_of(const gp_angle *angle)
 {
     gp_pose p = {angle->theta_rad, angle->omega_rad_s, angle->alpha_rad_s2,

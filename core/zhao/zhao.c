@@ -518,11 +518,22 @@ static void leg_shift_ax(leg_kin *k, double dax)
     k->shank_com.acc_m_s2.x += dax;
 }
 
-/* sum over a leg's segments of m a (x, y) */
+/* sum over a leg's segments of m a (x, y), without gravity */
 static void leg_momentum_rate(const gp_zhao_body *b, const leg_kin *k, double out[2])
 {
     out[0] = b->thigh_mass_kg * k->thigh_com.acc_m_s2.x + b->shank_mass_kg * k->shank_com.acc_m_s2.x;
     out[1] = b->thigh_mass_kg * k->thigh_com.acc_m_s2.y + b->shank_mass_kg * k->shank_com.acc_m_s2.y;
+}
+
+/* Whole-body Newton (gp_body_newton) over the HAT point at the hip and the
+ * four leg segments. */
+static gp_vec2 whole_body_newton(const gp_zhao_body *b, const gp_point *hip, const leg_kin leg[2])
+{
+    const double mass[5] = {b->hat_mass_kg, b->thigh_mass_kg, b->shank_mass_kg,
+                            b->thigh_mass_kg, b->shank_mass_kg};
+    const gp_vec2 acc[5] = {hip->acc_m_s2, leg[0].thigh_com.acc_m_s2, leg[0].shank_com.acc_m_s2,
+                            leg[1].thigh_com.acc_m_s2, leg[1].shank_com.acc_m_s2};
+    return gp_body_newton(mass, acc, 5);
 }
 
 static gp_status dynamics_compute(const gp_zhao_body *b, const variant_props *vp,
@@ -566,9 +577,8 @@ static gp_status dynamics_compute(const gp_zhao_body *b, const variant_props *vp
     /* Whole-body Newton equations (Zhao eq. 5-8, all bodies, feet
      * included): GRF = sum m (a + g) over the HAT point mass at the hip and
      * the four leg segments. */
-    double newton[2];
-    newton[0] = b->hat_mass_kg * hip.acc_m_s2.x + mom[0][0] + mom[1][0];
-    newton[1] = b->hat_mass_kg * hip.acc_m_s2.y + mom[0][1] + mom[1][1] + m_tot * g;
+    const gp_vec2 nw = whole_body_newton(b, &hip, leg);
+    double newton[2] = {nw.x, nw.y};
 
     double fx[2] = {0.0, 0.0}, fy[2] = {0.0, 0.0};
     const double *w = st->load_share;
@@ -602,7 +612,7 @@ static gp_status dynamics_compute(const gp_zhao_body *b, const variant_props *vp
             leg_shift_ax(&leg[i], dax);
             leg_momentum_rate(b, &leg[i], mom[i]);
         }
-        newton[0] = b->hat_mass_kg * hip.acc_m_s2.x + mom[0][0] + mom[1][0];
+        newton[0] = whole_body_newton(b, &hip, leg).x;
     } else if (vp->literal_split && dbl) {
         /* Literal: Zhao eq. 9 for the vertical force of each foot (trunk
          * inertia split half and half, weight moved linearly); eq. 10

@@ -158,6 +158,21 @@ static void test_newton_euler_static(void **state)
     TU_NEAR(p.moment_Nm, 2.0 * GP_GRAVITY_M_S2 * 0.1, 1e-12);
 }
 
+/* Whole-body Newton by hand: 2 kg at rest and 3 kg accelerating (1, -2)
+ * m/s^2 need (3, 5 g - 6) N from outside. */
+static void test_body_newton(void **state)
+{
+    (void)state;
+    const double m[2] = {2.0, 3.0};
+    const gp_vec2 a[2] = {{0.0, 0.0}, {1.0, -2.0}};
+    const gp_vec2 f = gp_body_newton(m, a, 2);
+    TU_NEAR(f.x, 3.0, 1e-12);
+    TU_NEAR(f.y, 5.0 * GP_GRAVITY_M_S2 - 6.0, 1e-12);
+    const gp_vec2 z = gp_body_newton(m, a, 0);
+    TU_NEAR(z.x, 0.0, 0.0);
+    TU_NEAR(z.y, 0.0, 0.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -169,6 +184,7 @@ int main(void)
         cmocka_unit_test(test_winter_table),
         cmocka_unit_test(test_point_derivatives),
         cmocka_unit_test(test_newton_euler_static),
+        cmocka_unit_test(test_body_newton),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
