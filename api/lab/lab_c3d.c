@@ -506,9 +506,9 @@ static gp_status build_forces(gp_lab_c3d *c, const gp_lab_c3d_options *opt,
             goto fail;
         }
         double fu = 1.0;
-        double mu = moment_factor(a->units[ch[t == 3 ? 0 : 3]], c->length_to_m);
-        if (t == 4)
-            mu = moment_factor(a->units[ch[3]], c->length_to_m);
+        /* moment channel: Tz (type 1), Mx (types 2 and 4); type 3 has none */
+        double mu = t == 3 ? 1.0
+                           : moment_factor(a->units[ch[t == 1 ? 5 : 3]], c->length_to_m);
         for (size_t s = 0; s < ns; s++) {
             const double *row = a->data + s * a->n_channels;
             double F[3], Mo[3], cop[3] = {0, 0, 0}, tz;
