@@ -5,8 +5,12 @@
  *
  * The documents are written by hand into a growing buffer: the layout is
  * fixed, every name is a static ASCII string, and numbers need control of
- * their precision (inputs round-trip with %.17g; series carry 9 significant
- * digits, far below any measurement's resolution).
+ * their precision. Inputs round-trip with %.17g (a handful of numbers).
+ * Series carry SERIES_DIGITS = 7 significant digits: a relative resolution
+ * of 5e-7, five orders of magnitude finer than the model's own accuracy
+ * (~10 %) and than any gait lab's measurement; written by gp_fmt_g, which
+ * gives snprintf's "%.7g" bytes exactly at about a seventh of its cost
+ * (formatting ~1,800 numbers was ~40 % of a cache miss's CPU).
  */
 #include <inttypes.h>
 #include <math.h>
@@ -16,9 +20,10 @@
 #include <string.h>
 
 #include "gp_api.h"
+#include "gp_numfmt.h"
 #include "gp_units.h"
 
-#define SERIES_DIGITS 9
+#define SERIES_DIGITS 7
 #define CACHED_FALSE "{\"cached\":false,"
 #define CACHED_TRUE "{\"cached\":true ,"
 
@@ -91,6 +96,10 @@ static void sb_num(sbuf *b, double v, int digits)
     sb_reserve(b, 32);
     if (b->failed)
         return;
+    if (digits <= 9) { /* the series: the fast formatter */
+        b->len += gp_fmt_g(b->p + b->len, v, digits);
+        return;
+    }
     int n = snprintf(b->p + b->len, b->cap - b->len, "%.*g", digits, v);
     if (n > 0)
         b->len += (size_t)n;
@@ -177,13 +186,25 @@ static const char *variant_name(gp_zhao_variant v)
 static void json_array(sbuf *b, const double *v, size_t n, enum conv c,
                        gp_api_normalisation norm, double mass)
 {
-    sb_put(b, "[");
+    /* room for every number and its comma at once: no per-number checks */
+    sb_reserve(b, n * (GP_FMT_G_MAX + 1) + 2);
+    if (b->failed)
+        return;
+    char *p = b->p + b->len;
+    *p++ = '[';
     for (size_t i = 0; i < n; i++) {
+        double x = conv_apply(c, norm, v[i], mass);
+        if (!isfinite(x)) {
+            b->failed = 2;
+            return;
+        }
         if (i)
-            sb_put(b, ",");
-        sb_num(b, conv_apply(c, norm, v[i], mass), SERIES_DIGITS);
+            *p++ = ',';
+        p += gp_fmt_g(p, x, SERIES_DIGITS);
     }
-    sb_put(b, "]");
+    *p++ = ']';
+    *p = '\0';
+    b->len = (size_t)(p - b->p);
 }
 
 static void json_side(sbuf *b, const gp_zhao_side *s, size_t n, gp_api_normalisation norm,
@@ -249,8 +270,13 @@ static void render_json(sbuf *b, const gp_api_request *req, const gp_zhao_result
     sb_put(b, ",\"time_s\":");
     json_array(b, r->time_s, n, C_NONE, norm, mass);
     sb_put(b, ",\"phase\":[");
-    for (size_t i = 0; i < n; i++)
-        sb_printf(b, "%s\"%s\"", i ? "," : "", phase_name(r->phase[i]));
+    for (size_t i = 0; i < n; i++) {
+        if (i)
+            sb_put(b, ",");
+        sb_put(b, "\"");
+        sb_put(b, phase_name(r->phase[i]));
+        sb_put(b, "\"");
+    }
     sb_put(b, "],\"left\":");
     json_side(b, &r->left, n, norm, mass);
     sb_put(b, ",\"right\":");
@@ -278,7 +304,8 @@ static void render_csv(sbuf *b, const gp_api_request *req, const gp_zhao_result 
         sb_num(b, r->cycle_fraction[k], SERIES_DIGITS);
         sb_put(b, ",");
         sb_num(b, r->time_s[k], SERIES_DIGITS);
-        sb_printf(b, ",%s", phase_name(r->phase[k]));
+        sb_put(b, ",");
+        sb_put(b, phase_name(r->phase[k]));
         for (int side = 0; side < 2; side++) {
             const gp_zhao_side *s = side ? &r->right : &r->left;
             for (int i = 0; i < GP_ZHAO_SIDE_SERIES; i++) {
@@ -363,13 +390,14 @@ gp_status gp_api_cache_key(const gp_api_request *req, gp_api_format format,
     int n = snprintf(buf, len,
                      "gaitpredict/%s;model=%s/%s;leg_length_m=%.17g;body_mass_kg=%.17g;"
                      "cadence_strides_per_s=%.17g;samples=%zu;double_support_fraction=%.17g;"
-                     "variant=%s;normalisation=%s;format=%s",
+                     "variant=%s;normalisation=%s;format=%s;series_digits=%d",
                      GP_API_VERSION, GP_ZHAO_MODEL_NAME,
                      model_version != NULL ? model_version : GP_ZHAO_MODEL_VERSION,
                      req->input.leg_length_m, req->input.body_mass_kg,
                      req->input.cadence_strides_per_s, req->options.samples,
                      req->options.double_support_fraction, variant_name(req->options.variant),
-                     norm_name(req->normalisation), format == GP_API_FORMAT_CSV ? "csv" : "json");
+                     norm_name(req->normalisation), format == GP_API_FORMAT_CSV ? "csv" : "json",
+                     SERIES_DIGITS);
     if (n < 0 || (size_t)n >= len) {
         buf[0] = '\0';
         return GP_ESIZE;

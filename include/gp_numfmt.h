@@ -1,0 +1,33 @@
+/**
+ * @file gp_numfmt.h
+ * @brief Fast, locale-independent "%.*g" for the series of a response.
+ *
+ * gp_fmt_g(buf, v, p) writes exactly the bytes snprintf(buf, n, "%.*g", p, v)
+ * writes in the C locale under round-to-nearest (the correctly rounded
+ * p-significant-digit value, trailing zeros removed, the exponent form for
+ * exponents below -4 or at least p), for 1 <= p <= 9. The common case is
+ * one multiplication or division by an exact power of ten and integer digit
+ * output; values whose rounding the double arithmetic cannot decide (within
+ * 1e-6 of a decimal tie), and magnitudes outside about 1e-15 .. 1e15, take
+ * snprintf itself, so the output is identical to it everywhere, whatever
+ * the process's locale (the decimal point is always '.').
+ *
+ * Thread-safe, no state. Non-finite values are not numbers in JSON: they
+ * write nothing and return 0.
+ */
+#ifndef GP_NUMFMT_H
+#define GP_NUMFMT_H
+
+#include <stddef.h>
+
+/** Bytes a buffer must offer gp_fmt_g (the longest output plus its NUL). */
+#define GP_FMT_G_MAX 32
+
+/**
+ * Write v with `digits` significant digits (clamped to 1..9) and a NUL into
+ * buf (at least GP_FMT_G_MAX bytes); return the length, 0 if v is NaN or
+ * infinite (buf then holds "").
+ */
+size_t gp_fmt_g(char *buf, double v, int digits);
+
+#endif /* GP_NUMFMT_H */

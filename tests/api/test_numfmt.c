@@ -1,0 +1,261 @@
+/**
+ * @file test_numfmt.c
+ * @brief gp_fmt_g against snprintf("%.*g") byte for byte: edge cases (zero,
+ *        signed zero, tiny, huge, subnormal, carries such as 9.9999995,
+ *        the fixed/exponent switch), exact decimal ties, and millions of
+ *        random values (random bit patterns and the series' own ranges), at
+ *        every precision 1..9; JSON validity and round-trip within the
+ *        stated precision; non-finite values refused. Prints its speed
+ *        against snprintf (a figure, not a test).
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <float.h>
+#include <locale.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "gp_numfmt.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+#ifndef M_E
+#define M_E 2.7182818284590452354
+#endif
+
+static uint64_t rng_state = 0x9E3779B97F4A7C15ULL;
+static uint64_t rnd(void)
+{
+    /* xorshift64*: deterministic, so a failure reproduces */
+    rng_state ^= rng_state >> 12;
+    rng_state ^= rng_state << 25;
+    rng_state ^= rng_state >> 27;
+    return rng_state * 2685821657736338717ULL;
+}
+static double rnd_unit(void) { return (double)(rnd() >> 11) * 0x1.0p-53; }
+
+static unsigned long mismatches;
+
+/** One value at one precision: identical to snprintf, or report it. */
+static void check(double v, int digits)
+{
+    char want[64], got[GP_FMT_G_MAX];
+    if (!isfinite(v))
+        return; /* test_non_finite */
+    snprintf(want, sizeof want, "%.*g", digits, v);
+    memset(got, 'X', sizeof got);
+    size_t n = gp_fmt_g(got, v, digits);
+    if (n != strlen(want) || strcmp(got, want) != 0) {
+        if (mismatches++ < 20)
+            fprintf(stderr, "mismatch: %a (%.17g) at %d digits: want '%s' got '%s' (len %zu)\n",
+                    v, v, digits, want, got, n);
+    }
+}
+
+static void check_all_digits(double v)
+{
+    for (int d = 1; d <= 9; d++)
+        check(v, d);
+}
+
+static void test_edges(void **state)
+{
+    (void)state;
+    const double vals[] = {
+        0.0, -0.0, 1.0, -1.0, 0.1, 0.5, 1.5, 2.5, 10.0, 100.0, 1e6, 1e7, 1e8, 1e9, 1e15,
+        1e16, 1e22, 1e23, 1e44, 1e45, 1e100, 1e300, DBL_MAX, -DBL_MAX, 1e-4, 1e-5, 9.9999e-5,
+        0.0001, 0.00009999999, 0.000099999995, 1e-15, 1e-16, 1e-22, 1e-23, 1e-40, 1e-45,
+        1e-300, DBL_MIN, DBL_MIN / 3, 4.9406564584124654e-324, -4.9406564584124654e-324,
+        DBL_EPSILON, 9.9999995, 9.9999994999, 9.99999949999999, 9.999999500000001, 99.999995,
+        0.99999995, 999999.95, 9999999.5, 99999995.0, 999999995.0, 9.5, 99.5, 0.95, 0.05,
+        0.15, 0.25, 0.35, 1.0000005, 1.00000050000001, 123456789.0, 1234567.5, 12345678.5,
+        0.1 + 0.2, 1.0 / 3.0, 2.0 / 3.0, M_PI, -M_PI, M_E, 6.02214076e23, 1.602176634e-19,
+        299792458.0, 4294967295.0, 4294967296.0, 18446744073709551615.0, 0.30000000000000004,
+        -273.15, 72.0, 0.92, 1.1,
+    };
+    for (size_t i = 0; i < sizeof vals / sizeof vals[0]; i++) {
+        check_all_digits(vals[i]);
+        check_all_digits(-vals[i]);
+        check_all_digits(nextafter(vals[i], 0.0));
+        check_all_digits(nextafter(vals[i], INFINITY));
+    }
+    /* every power of ten and its neighbours, both ways of the switch */
+    for (int e = -320; e <= 308; e++) {
+        char s[32];
+        snprintf(s, sizeof s, "1e%d", e);
+        double p = strtod(s, NULL);
+        check_all_digits(p);
+        check_all_digits(nextafter(p, 0.0));
+        check_all_digits(nextafter(p, INFINITY));
+        check_all_digits(p * 9.9999995);
+        check_all_digits(p * 5.0);
+    }
+    assert_int_equal(mismatches, 0);
+}
+
+static void test_exact_ties(void **state)
+{
+    (void)state;
+    /* d.ddd5 written out: the nearest double lies just above or below the
+     * tie (or on it, for short ones), and must round as the exact value does */
+    char s[64];
+    for (int i = 0; i < 200000; i++) {
+        int d = 1 + (int)(rnd() % 9);
+        uint64_t m = rnd() % 1000000000ULL;
+        int e = (int)(rnd() % 40) - 20;
+        snprintf(s, sizeof s, "%llu5e%d", (unsigned long long)(m % (uint64_t)pow(10, d)), e);
+        double v = strtod(s, NULL);
+        check(v, d);
+        check(-v, d);
+        check(nextafter(v, 0.0), d);
+        check(nextafter(v, INFINITY), d);
+    }
+    assert_int_equal(mismatches, 0);
+}
+
+static void test_random(void **state)
+{
+    (void)state;
+    for (int i = 0; i < 300000; i++) { /* any finite double */
+        uint64_t bits = rnd();
+        double v;
+        memcpy(&v, &bits, sizeof v);
+        if (!isfinite(v))
+            continue;
+        check(v, 1 + (int)(rnd() % 9));
+        check(v, 7);
+    }
+    for (int i = 0; i < 1000000; i++) { /* the series' ranges: angles, moments, forces */
+        double mag = pow(10.0, rnd_unit() * 12.0 - 8.0);
+        double v = (rnd() & 1 ? -1.0 : 1.0) * mag * rnd_unit();
+        check(v, 7);
+        if ((i & 7) == 0)
+            check(v, 1 + (int)(rnd() % 9));
+    }
+    assert_int_equal(mismatches, 0);
+}
+
+/** The output is a JSON number and reads back within half a unit in the last place. */
+static void test_json_and_round_trip(void **state)
+{
+    (void)state;
+    for (int i = 0; i < 200000; i++) {
+        double v = (rnd() & 1 ? -1.0 : 1.0) * pow(10.0, rnd_unit() * 40.0 - 20.0);
+        for (int d = 6; d <= 9; d++) {
+            char buf[GP_FMT_G_MAX];
+            size_t n = gp_fmt_g(buf, v, d);
+            assert_true(n > 0 && n < GP_FMT_G_MAX);
+            /* JSON: -? (0 | [1-9][0-9]*) (. [0-9]+)? ([eE] [+-]? [0-9]+)? */
+            const char *p = buf;
+            if (*p == '-')
+                p++;
+            assert_true(*p >= '0' && *p <= '9');
+            if (*p == '0')
+                p++;
+            else
+                while (*p >= '0' && *p <= '9')
+                    p++;
+            if (*p == '.') {
+                p++;
+                assert_true(*p >= '0' && *p <= '9');
+                while (*p >= '0' && *p <= '9')
+                    p++;
+            }
+            if (*p == 'e') {
+                p++;
+                if (*p == '+' || *p == '-')
+                    p++;
+                assert_true(*p >= '0' && *p <= '9');
+                while (*p >= '0' && *p <= '9')
+                    p++;
+            }
+            assert_int_equal(*p, '\0');
+            double back = strtod(buf, NULL);
+            double ulp = pow(10.0, floor(log10(fabs(v))) - d + 1);
+            assert_true(fabs(back - v) <= 0.5 * ulp * (1 + 1e-9));
+        }
+    }
+}
+
+static void test_non_finite(void **state)
+{
+    (void)state;
+    char buf[GP_FMT_G_MAX] = "junk";
+    assert_int_equal(gp_fmt_g(buf, NAN, 7), 0);
+    assert_string_equal(buf, "");
+    assert_int_equal(gp_fmt_g(buf, INFINITY, 7), 0);
+    assert_int_equal(gp_fmt_g(buf, -INFINITY, 7), 0);
+    /* out-of-range precision is clamped, not undefined */
+    assert_int_equal(gp_fmt_g(buf, M_PI, 0), 1);
+    assert_string_equal(buf, "3");
+    assert_int_equal(gp_fmt_g(buf, M_PI, 40), 10);
+    assert_string_equal(buf, "3.14159265");
+}
+
+static void test_locale_independent(void **state)
+{
+    (void)state;
+    /* Under a comma-radix locale the output keeps '.' (if one is installed). */
+    const char *names[] = {"de_DE.UTF-8", "de_DE.utf8", "fr_FR.UTF-8", "nl_NL.UTF-8", NULL};
+    const char *set = NULL;
+    for (int i = 0; names[i] != NULL && set == NULL; i++)
+        set = setlocale(LC_NUMERIC, names[i]);
+    char buf[GP_FMT_G_MAX];
+    gp_fmt_g(buf, 1.25, 7);
+    assert_string_equal(buf, "1.25");
+    gp_fmt_g(buf, 1e-300 * 1.25, 7); /* the snprintf path */
+    assert_string_equal(buf, "1.25e-300");
+    gp_fmt_g(buf, 2.5, 1); /* a tie: the snprintf path */
+    assert_string_equal(buf, "2");
+    if (set == NULL)
+        fprintf(stderr, "(no comma-radix locale installed: checked in the C locale only)\n");
+    setlocale(LC_NUMERIC, "C");
+}
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + (double)t.tv_nsec * 1e-9;
+}
+
+static void test_speed(void **state)
+{
+    (void)state;
+    enum { N = 200000 };
+    double *v = malloc(N * sizeof *v);
+    assert_non_null(v);
+    for (int i = 0; i < N; i++)
+        v[i] = (rnd() & 1 ? -1.0 : 1.0) * pow(10.0, rnd_unit() * 6.0 - 2.0);
+    char buf[64];
+    size_t sink = 0;
+    double t0 = now_s();
+    for (int i = 0; i < N; i++)
+        sink += (size_t)snprintf(buf, sizeof buf, "%.7g", v[i]);
+    double t1 = now_s();
+    for (int i = 0; i < N; i++)
+        sink += gp_fmt_g(buf, v[i], 7);
+    double t2 = now_s();
+    fprintf(stderr, "(speed, 7 digits: snprintf %.0f ns, gp_fmt_g %.0f ns per number; %zu)\n",
+            (t1 - t0) / N * 1e9, (t2 - t1) / N * 1e9, sink);
+    free(v);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_edges),       cmocka_unit_test(test_exact_ties),
+        cmocka_unit_test(test_random),      cmocka_unit_test(test_json_and_round_trip),
+        cmocka_unit_test(test_non_finite),  cmocka_unit_test(test_locale_independent),
+        cmocka_unit_test(test_speed),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
