@@ -61,6 +61,7 @@ all: $(CORE_LIB)
 -include server/module.mk
 -include deploy/module.mk
 -include tests/validation_id/module.mk
+VALIDATE_EXTRA += validate-id
 
 # ---- unit tests (cmocka) -------------------------------------------------
 UNIT_SRC := $(sort $(wildcard tests/unit/test_*.c))
