@@ -21,7 +21,9 @@
 enum field_id {
     F_LEG_M = 0,
     F_LEG_CM,
+    F_LEG_IN,
     F_MASS_KG,
+    F_MASS_LB,
     F_CAD_SPM,
     F_CAD_SPS,
     F_SAMPLES,
@@ -39,7 +41,9 @@ static const struct field_def {
 } FIELDS[F_COUNT] = {
     [F_LEG_M] = {"leg_length_m", K_NUMBER},
     [F_LEG_CM] = {"leg_length_cm", K_NUMBER},
+    [F_LEG_IN] = {"leg_length_in", K_NUMBER},
     [F_MASS_KG] = {"body_mass_kg", K_NUMBER},
+    [F_MASS_LB] = {"body_mass_lb", K_NUMBER},
     [F_CAD_SPM] = {"cadence_steps_per_min", K_NUMBER},
     [F_CAD_SPS] = {"cadence_strides_per_s", K_NUMBER},
     [F_SAMPLES] = {"samples", K_INTEGER},
@@ -83,8 +87,8 @@ static gp_status unknown_field(const char *name, gp_api_error *err)
 {
     /* Never echo an arbitrarily long name in full. */
     gp_api_error_set(err, 422, "unknown_field", name,
-                     "unknown field '%.64s'; accepted: leg_length_m | leg_length_cm, "
-                     "body_mass_kg, cadence_steps_per_min | cadence_strides_per_s, "
+                     "unknown field '%.64s'; accepted: leg_length_m | leg_length_cm | "
+                     "leg_length_in, body_mass_kg | body_mass_lb, cadence_steps_per_min | cadence_strides_per_s, "
                      "samples, double_support_fraction, variant, normalisation",
                      name);
     return GP_EINVAL;
@@ -161,9 +165,10 @@ static gp_status conflict(const char *a, const char *b, gp_api_error *err)
     return GP_EINVAL;
 }
 
-static gp_status missing(const char *what, gp_api_error *err)
+static gp_status missing(const char *what, const char *also, gp_api_error *err)
 {
-    gp_api_error_set(err, 422, "missing_field", what, "%s is required", what);
+    gp_api_error_set(err, 422, "missing_field", what, "%s is required%s%s%s", what,
+                     also ? " (or " : "", also ? also : "", also ? ")" : "");
     return GP_EINVAL;
 }
 
@@ -172,14 +177,19 @@ static gp_status acc_finish(const struct acc *a, gp_api_request *out, gp_api_err
 {
     if (a->seen[F_LEG_M] && a->seen[F_LEG_CM])
         return conflict("leg_length_m", "leg_length_cm", err);
+    if ((a->seen[F_LEG_M] || a->seen[F_LEG_CM]) && a->seen[F_LEG_IN])
+        return conflict(a->seen[F_LEG_M] ? "leg_length_m" : "leg_length_cm", "leg_length_in",
+                        err);
+    if (a->seen[F_MASS_KG] && a->seen[F_MASS_LB])
+        return conflict("body_mass_kg", "body_mass_lb", err);
     if (a->seen[F_CAD_SPM] && a->seen[F_CAD_SPS])
         return conflict("cadence_steps_per_min", "cadence_strides_per_s", err);
-    if (!a->seen[F_LEG_M] && !a->seen[F_LEG_CM])
-        return missing("leg_length_m or leg_length_cm", err);
-    if (!a->seen[F_MASS_KG])
-        return missing("body_mass_kg", err);
+    if (!a->seen[F_LEG_M] && !a->seen[F_LEG_CM] && !a->seen[F_LEG_IN])
+        return missing("leg_length_m or leg_length_cm", "leg_length_in", err);
+    if (!a->seen[F_MASS_KG] && !a->seen[F_MASS_LB])
+        return missing("body_mass_kg", "body_mass_lb", err);
     if (!a->seen[F_CAD_SPM] && !a->seen[F_CAD_SPS])
-        return missing("cadence_steps_per_min or cadence_strides_per_s", err);
+        return missing("cadence_steps_per_min or cadence_strides_per_s", NULL, err);
 
     gp_api_request r;
     memset(&r, 0, sizeof r);
@@ -188,12 +198,24 @@ static gp_status acc_finish(const struct acc *a, gp_api_request *out, gp_api_err
         r.leg_length_unit = GP_API_LEN_CM;
         r.leg_length_sent = a->num[F_LEG_CM];
         r.input.leg_length_m = gp_cm_to_m(a->num[F_LEG_CM]);
+    } else if (a->seen[F_LEG_IN]) {
+        r.leg_length_unit = GP_API_LEN_IN;
+        r.leg_length_sent = a->num[F_LEG_IN];
+        r.input.leg_length_m = gp_in_to_m(a->num[F_LEG_IN]);
     } else {
         r.leg_length_unit = GP_API_LEN_M;
         r.leg_length_sent = a->num[F_LEG_M];
         r.input.leg_length_m = a->num[F_LEG_M];
     }
-    r.input.body_mass_kg = a->num[F_MASS_KG];
+    if (a->seen[F_MASS_LB]) {
+        r.mass_unit = GP_API_MASS_LB;
+        r.body_mass_sent = a->num[F_MASS_LB];
+        r.input.body_mass_kg = gp_lb_to_kg(a->num[F_MASS_LB]);
+    } else {
+        r.mass_unit = GP_API_MASS_KG;
+        r.body_mass_sent = a->num[F_MASS_KG];
+        r.input.body_mass_kg = a->num[F_MASS_KG];
+    }
     if (a->seen[F_CAD_SPM]) {
         r.cadence_unit = GP_API_CAD_STEPS_PER_MIN;
         r.cadence_sent = a->num[F_CAD_SPM];
@@ -431,15 +453,28 @@ static void convert_field_error(const gp_api_request *req, gp_status st,
             unit = " cm";
             lo /= m_per_cm;
             hi /= m_per_cm;
+        } else if (req->leg_length_unit == GP_API_LEN_IN) {
+            name = "leg_length_in";
+            unit = " in";
+            lo = gp_m_to_in(lo);
+            hi = gp_m_to_in(hi);
         } else {
             name = "leg_length_m";
             unit = " m";
         }
         got = req->leg_length_sent;
     } else if (starts_with(name, "body_mass")) {
-        name = "body_mass_kg";
-        unit = " kg";
-        got = req->input.body_mass_kg;
+        if (req->mass_unit == GP_API_MASS_LB) {
+            name = "body_mass_lb";
+            unit = " lb";
+            lo = gp_kg_to_lb(lo);
+            hi = gp_kg_to_lb(hi);
+            got = req->body_mass_sent;
+        } else {
+            name = "body_mass_kg";
+            unit = " kg";
+            got = req->input.body_mass_kg;
+        }
     } else if (starts_with(name, "cadence")) {
         if (req->cadence_unit == GP_API_CAD_STEPS_PER_MIN) {
             name = "cadence_steps_per_min";

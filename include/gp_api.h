@@ -7,8 +7,9 @@
  * strings) and the command-line tool (flags turned into key/value pairs)
  * both call gp_api_parse_* , gp_api_validate, gp_api_run and gp_api_render.
  *
- * Field names carry their units. Inputs: leg_length_m | leg_length_cm,
- * body_mass_kg, cadence_steps_per_min | cadence_strides_per_s. Options:
+ * Field names carry their units. Inputs: leg_length_m | leg_length_cm |
+ * leg_length_in, body_mass_kg | body_mass_lb, cadence_steps_per_min |
+ * cadence_strides_per_s. Options:
  * samples, double_support_fraction, variant (gp_zhao_variant_name: e.g.
  * "rollover", "pendulum", "literal"), normalisation ("none" | "body_mass").
  *
@@ -36,7 +37,8 @@
 #define GP_API_SAMPLES_MAX 10001
 
 /** The unit in which the client gave a field (for error messages). */
-typedef enum gp_api_length_unit { GP_API_LEN_M = 0, GP_API_LEN_CM } gp_api_length_unit;
+typedef enum gp_api_length_unit { GP_API_LEN_M = 0, GP_API_LEN_CM, GP_API_LEN_IN } gp_api_length_unit;
+typedef enum gp_api_mass_unit { GP_API_MASS_KG = 0, GP_API_MASS_LB } gp_api_mass_unit;
 typedef enum gp_api_cadence_unit {
     GP_API_CAD_STRIDES_PER_S = 0,
     GP_API_CAD_STEPS_PER_MIN
@@ -60,6 +62,8 @@ typedef struct gp_api_request {
     gp_api_cadence_unit cadence_unit;
     /** The value exactly as sent, in the client's unit (for messages). */
     double leg_length_sent, cadence_sent;
+    gp_api_mass_unit mass_unit; /**< body_mass_kg or body_mass_lb */
+    double body_mass_sent;
 } gp_api_request;
 
 /** A client's or our own error, ready for {"error": {...}}. */
@@ -160,6 +164,15 @@ void gp_api_error_set(gp_api_error *err, int http_status, const char *code,
  * Always NUL-terminates buf (truncating).
  */
 void gp_api_variants(char *buf, size_t len, int json);
+
+/**
+ * The accepted input ranges in every unit the API takes, as a JSON object
+ * computed from the core's GP_ZHAO_* limits through gp_units.h (never a
+ * copy): {"leg_length_m":{"min":0.6,"max":1.2,"unit":"m"},...}. Served in
+ * GET /v1/version as "inputs" (the web page validates with it). Always
+ * NUL-terminates buf (GP_ESIZE if truncated).
+ */
+gp_status gp_api_input_ranges_json(char *buf, size_t len);
 
 /** The OpenAPI 3 document (static storage, NUL-terminated); *len its length. */
 const char *gp_api_openapi(size_t *len);

@@ -1,0 +1,365 @@
+/**
+ * @file export.c
+ * @brief The output options (format, patient_reference) of a request,
+ *        the patient reference's syntax, and the export run itself.
+ */
+#include <ctype.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <jansson.h>
+
+#include "export_internal.h"
+
+/* ---- a growing string ------------------------------------------------- */
+
+static void xb_reserve(gp_xbuf *b, size_t extra)
+{
+    if (b->failed || b->len + extra + 1 <= b->cap)
+        return;
+    size_t cap = b->cap ? b->cap : 4096;
+    while (cap < b->len + extra + 1)
+        cap *= 2;
+    char *np = realloc(b->p, cap);
+    if (np == NULL) {
+        b->failed = 1;
+        return;
+    }
+    b->p = np;
+    b->cap = cap;
+}
+
+void gp_xbuf_put(gp_xbuf *b, const char *s)
+{
+    size_t n = strlen(s);
+    xb_reserve(b, n);
+    if (b->failed)
+        return;
+    memcpy(b->p + b->len, s, n + 1);
+    b->len += n;
+}
+
+void gp_xbuf_printf(gp_xbuf *b, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    int n = vsnprintf(NULL, 0, fmt, ap);
+    va_end(ap);
+    if (n < 0) {
+        b->failed = 1;
+        return;
+    }
+    xb_reserve(b, (size_t)n);
+    if (b->failed)
+        return;
+    va_start(ap, fmt);
+    vsnprintf(b->p + b->len, b->cap - b->len, fmt, ap);
+    va_end(ap);
+    b->len += (size_t)n;
+}
+
+void gp_xbuf_num(gp_xbuf *b, double v, int digits, int fixed)
+{
+    if (!isfinite(v)) {
+        b->failed = 2;
+        return;
+    }
+    if (fixed) {
+        if (fabs(v) < 0.5 * pow(10.0, -digits))
+            v = 0.0; /* never "-0.0000" */
+        gp_xbuf_printf(b, "%.*f", digits, v);
+    } else {
+        gp_xbuf_printf(b, "%.*g", digits, v);
+    }
+}
+
+/* ---- options ---------------------------------------------------------- */
+
+gp_status gp_export_format_from_name(const char *name, gp_export_format *out)
+{
+    static const struct {
+        const char *name;
+        gp_export_format f;
+    } T[] = {{"json", GP_EXPORT_JSON}, {"csv", GP_EXPORT_CSV},
+             {"sto", GP_EXPORT_STO},   {"fhir", GP_EXPORT_FHIR}};
+    if (name == NULL || out == NULL)
+        return GP_EINVAL;
+    for (size_t i = 0; i < sizeof T / sizeof T[0]; i++)
+        if (strcmp(name, T[i].name) == 0) {
+            *out = T[i].f;
+            return GP_OK;
+        }
+    return GP_EINVAL;
+}
+
+gp_export_format gp_export_format_from_accept(const char *accept)
+{
+    if (accept == NULL)
+        return GP_EXPORT_NONE;
+    if (strstr(accept, GP_EXPORT_FHIR_MEDIA_TYPE) != NULL)
+        return GP_EXPORT_FHIR;
+    if (strstr(accept, "text/csv") != NULL && strstr(accept, "application/json") == NULL)
+        return GP_EXPORT_CSV;
+    return GP_EXPORT_NONE;
+}
+
+static int is_id_char(char c)
+{
+    return isalnum((unsigned char)c) || c == '-' || c == '.';
+}
+
+/** Length of a FHIR id at s (1..64 id characters), 0 if there is none. */
+static size_t id_len(const char *s)
+{
+    size_t n = 0;
+    while (is_id_char(s[n]) && n <= 64)
+        n++;
+    return n >= 1 && n <= 64 ? n : 0;
+}
+
+/** "Patient/<id>[/_history/<id>]" exactly, to the end of the string. */
+static int is_relative_patient(const char *s)
+{
+    static const char P[] = "Patient/", H[] = "/_history/";
+    if (strncmp(s, P, sizeof P - 1) != 0)
+        return 0;
+    s += sizeof P - 1;
+    size_t n = id_len(s);
+    if (n == 0)
+        return 0;
+    s += n;
+    if (*s == '\0')
+        return 1;
+    if (strncmp(s, H, sizeof H - 1) != 0)
+        return 0;
+    s += sizeof H - 1;
+    n = id_len(s);
+    return n > 0 && s[n] == '\0';
+}
+
+static int is_uuid_urn(const char *s)
+{
+    static const char U[] = "urn:uuid:";
+    if (strncmp(s, U, sizeof U - 1) != 0)
+        return 0;
+    s += sizeof U - 1;
+    for (int i = 0; i < 36; i++) {
+        int dash = i == 8 || i == 13 || i == 18 || i == 23;
+        if (dash ? s[i] != '-' : !isxdigit((unsigned char)s[i]))
+            return 0;
+    }
+    return s[36] == '\0';
+}
+
+/** http(s)://host[:port][/path]/Patient/<id>..., URL characters only. */
+static int is_absolute_patient(const char *s)
+{
+    const char *rest;
+    if (strncmp(s, "https://", 8) == 0)
+        rest = s + 8;
+    else if (strncmp(s, "http://", 7) == 0)
+        rest = s + 7;
+    else
+        return 0;
+    /* host: letters, digits, '-', '.', ':' (port); at least one character */
+    size_t h = 0;
+    while (isalnum((unsigned char)rest[h]) || rest[h] == '-' || rest[h] == '.' || rest[h] == ':')
+        h++;
+    if (h == 0 || rest[h] != '/')
+        return 0;
+    /* the path before "/Patient/" may hold unreserved characters and '/';
+     * try each occurrence ("/Patient/x/_history/Patient/y" is no path) */
+    for (const char *p = strstr(rest + h, "/Patient/"); p != NULL; p = strstr(p + 1, "/Patient/")) {
+        int clean = 1;
+        for (const char *q = rest + h; q < p; q++)
+            if (!(isalnum((unsigned char)*q) || strchr("-._~/", *q)))
+                clean = 0;
+        if (clean && is_relative_patient(p + 1))
+            return 1;
+    }
+    return 0;
+}
+
+gp_status gp_export_check_reference(const char *ref, gp_api_error *err)
+{
+    if (ref != NULL && strlen(ref) <= GP_EXPORT_PATIENT_REF_MAX &&
+        (is_relative_patient(ref) || is_uuid_urn(ref) || is_absolute_patient(ref)))
+        return GP_OK;
+    gp_api_error_set(err, 422, "invalid_value", "patient_reference",
+                     "patient_reference must be a FHIR reference to a Patient: Patient/<id> "
+                     "(id: 1-64 of A-Z a-z 0-9 - .), the same after an http(s) base URL, or "
+                     "urn:uuid:<uuid>; at most %d characters",
+                     GP_EXPORT_PATIENT_REF_MAX);
+    return GP_EINVAL;
+}
+
+static gp_status set_format(gp_export_request *out, const char *v, gp_api_error *err)
+{
+    if (v == NULL || gp_export_format_from_name(v, &out->format) != GP_OK) {
+        gp_api_error_set(err, 422, "invalid_value", "format",
+                         "format must be one of: json, csv, sto, fhir (got '%.32s')",
+                         v != NULL ? v : "");
+        return GP_EINVAL;
+    }
+    return GP_OK;
+}
+
+static gp_status set_reference(gp_export_request *out, const char *v, gp_api_error *err)
+{
+    gp_status st = gp_export_check_reference(v, err);
+    if (st == GP_OK)
+        snprintf(out->patient_reference, sizeof out->patient_reference, "%s", v);
+    return st;
+}
+
+static gp_status duplicate(const char *name, gp_api_error *err)
+{
+    gp_api_error_set(err, 422, "duplicate_field", name, "%s given more than once", name);
+    return GP_EINVAL;
+}
+
+gp_status gp_export_take_kv(gp_api_kv *kv, size_t *n, gp_export_request *out,
+                            gp_api_error *err)
+{
+    if (n == NULL || out == NULL || (kv == NULL && *n > 0))
+        return GP_EINVAL;
+    int seen_fmt = 0, seen_ref = 0;
+    size_t w = 0;
+    for (size_t i = 0; i < *n; i++) {
+        const char *k = kv[i].key != NULL ? kv[i].key : "";
+        gp_status st = GP_OK;
+        if (strcmp(k, "format") == 0) {
+            st = seen_fmt++ ? duplicate(k, err) : set_format(out, kv[i].value, err);
+        } else if (strcmp(k, "patient_reference") == 0) {
+            st = seen_ref++ ? duplicate(k, err) : set_reference(out, kv[i].value, err);
+        } else {
+            kv[w++] = kv[i];
+            continue;
+        }
+        if (st != GP_OK)
+            return st;
+    }
+    *n = w;
+    return GP_OK;
+}
+
+gp_status gp_export_take_json(const char *body, size_t len, gp_export_request *out,
+                              char **stripped, size_t *stripped_len, gp_api_error *err)
+{
+    if (out == NULL || stripped == NULL || stripped_len == NULL)
+        return GP_EINVAL;
+    *stripped = NULL;
+    *stripped_len = 0;
+    if (body == NULL)
+        return GP_OK;
+    json_t *root = json_loadb(body, len, JSON_REJECT_DUPLICATES, NULL);
+    if (root == NULL)
+        return GP_OK; /* gp_api_parse_json reports it */
+    gp_status st = GP_OK;
+    json_t *f = json_is_object(root) ? json_object_get(root, "format") : NULL;
+    json_t *p = json_is_object(root) ? json_object_get(root, "patient_reference") : NULL;
+    if (f == NULL && p == NULL)
+        goto done;
+    if (f != NULL) {
+        if (!json_is_string(f)) {
+            gp_api_error_set(err, 422, "invalid_type", "format", "format must be a string");
+            st = GP_EINVAL;
+            goto done;
+        }
+        if ((st = set_format(out, json_string_value(f), err)) != GP_OK)
+            goto done;
+        json_object_del(root, "format");
+    }
+    if (p != NULL) {
+        if (!json_is_string(p)) {
+            gp_api_error_set(err, 422, "invalid_type", "patient_reference",
+                             "patient_reference must be a string");
+            st = GP_EINVAL;
+            goto done;
+        }
+        if ((st = set_reference(out, json_string_value(p), err)) != GP_OK)
+            goto done;
+        json_object_del(root, "patient_reference");
+    }
+    *stripped = json_dumps(root, JSON_COMPACT);
+    if (*stripped == NULL) {
+        gp_api_error_set(err, 500, "internal", NULL, "out of memory");
+        st = GP_ESIZE;
+        goto done;
+    }
+    *stripped_len = strlen(*stripped);
+done:
+    json_decref(root);
+    return st;
+}
+
+/* ---- the run ---------------------------------------------------------- */
+
+const char *gp_export_content_type(gp_export_format f)
+{
+    switch (f) {
+    case GP_EXPORT_STO: return "text/plain; charset=utf-8";
+    case GP_EXPORT_FHIR: return GP_EXPORT_FHIR_MEDIA_TYPE "; fhirVersion=4.0";
+    case GP_EXPORT_CSV: return "text/csv; charset=utf-8; header=present";
+    default: return "application/json";
+    }
+}
+
+const char *gp_export_file_name(gp_export_format f)
+{
+    switch (f) {
+    case GP_EXPORT_STO: return "gaitpredict.sto";
+    case GP_EXPORT_FHIR: return "gaitpredict-fhir.json";
+    case GP_EXPORT_CSV: return "gaitpredict.csv";
+    default: return "gaitpredict.json";
+    }
+}
+
+gp_status gp_export_run(const gp_api_request *req, const gp_export_request *ex, char **out,
+                        size_t *out_len, gp_api_error *err)
+{
+    if (req == NULL || ex == NULL || out == NULL || out_len == NULL ||
+        (ex->format != GP_EXPORT_STO && ex->format != GP_EXPORT_FHIR)) {
+        gp_api_error_set(err, 500, "internal", NULL, "internal error: bad export arguments");
+        return GP_EINVAL;
+    }
+    gp_status st = gp_api_validate(req, err);
+    if (st != GP_OK)
+        return st;
+    size_t nb = gp_zhao_result_bytes(req->options.samples);
+    void *storage = malloc(nb);
+    if (storage == NULL) {
+        gp_api_error_set(err, 500, "internal", NULL, "out of memory for %zu samples",
+                         req->options.samples);
+        return GP_ESIZE;
+    }
+    gp_zhao_result r;
+    st = gp_zhao_result_bind(&r, storage, nb, req->options.samples);
+    if (st == GP_OK)
+        st = gp_zhao_predict(&req->input, &req->options, &r, NULL);
+    if (st != GP_OK) {
+        free(storage);
+        gp_api_error_set(err, 500, "internal", NULL, "prediction failed: %s", gp_strerror(st));
+        return st;
+    }
+    gp_xbuf b = {0};
+    if (ex->format == GP_EXPORT_STO)
+        gp_export_render_sto(&b, req, &r);
+    else
+        gp_export_render_fhir(&b, req, ex, &r);
+    free(storage);
+    if (b.failed || b.p == NULL) {
+        int numeric = b.failed == 2;
+        free(b.p);
+        gp_api_error_set(err, 500, "internal", NULL, "%s",
+                         numeric ? "prediction failed: a non-finite value in the output"
+                                 : "out of memory while rendering the export");
+        return numeric ? GP_ENUMERIC : GP_ESIZE;
+    }
+    *out = b.p;
+    *out_len = b.len;
+    return GP_OK;
+}

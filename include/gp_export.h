@@ -1,0 +1,100 @@
+/**
+ * @file gp_export.h
+ * @brief Exports of a prediction for other programs and for records:
+ *        OpenSim storage (.sto) and an HL7 FHIR R4 Bundle; the output
+ *        options that pick them (format, patient_reference).
+ *
+ * Part of the API layer (libgpapi.a): depends on gp_api.h, the core and
+ * jansson. The JSON and CSV documents stay with gp_api_run (they are
+ * cached); the exports are computed on every request (a FHIR Bundle carries
+ * the caller's patient reference and the time it was issued, neither of
+ * which belongs in a shared cache).
+ *
+ * Signs. JSON, CSV and FHIR carry the project's clinical signs (gp_zhao.h:
+ * flexion, extensor and plantarflexor moments, GRF up and forward
+ * positive). The .sto file follows OpenSim's coordinates instead, see
+ * gp_export_sto_columns and docs/api.md ("OpenSim storage").
+ */
+#ifndef GP_EXPORT_H
+#define GP_EXPORT_H
+
+#include <stddef.h>
+
+#include "gp_api.h"
+
+/** What the client asked for. NONE: nothing explicit (Accept decides). */
+typedef enum gp_export_format {
+    GP_EXPORT_NONE = 0,
+    GP_EXPORT_JSON,
+    GP_EXPORT_CSV,
+    GP_EXPORT_STO,
+    GP_EXPORT_FHIR
+} gp_export_format;
+
+/** The project's own FHIR CodeSystem for the series (no LOINC codes exist). */
+#define GP_EXPORT_FHIR_CODESYSTEM "urn:gaitpredict:fhir:CodeSystem:gait-series"
+#define GP_EXPORT_FHIR_MEDIA_TYPE "application/fhir+json"
+#define GP_EXPORT_PATIENT_REF_MAX 256
+
+/** Output options taken out of a request's fields. */
+typedef struct gp_export_request {
+    gp_export_format format;
+    /** "" or a validated FHIR literal reference (gp_export_check_reference). */
+    char patient_reference[GP_EXPORT_PATIENT_REF_MAX + 1];
+    /** The FHIR instant the Bundle is issued, e.g. "2026-01-01T12:00:00Z";
+     *  set by the caller (the daemon: now); "" = 1970-01-01T00:00:00Z. */
+    char issued[40];
+} gp_export_request;
+
+/** "json" | "csv" | "sto" | "fhir"; writes *out only on success. */
+gp_status gp_export_format_from_name(const char *name, gp_export_format *out);
+
+/**
+ * The format an Accept header asks for: FHIR for application/fhir+json,
+ * CSV for text/csv without application/json, otherwise NONE (the API's
+ * JSON). NULL is NONE.
+ */
+gp_export_format gp_export_format_from_accept(const char *accept);
+
+/**
+ * Check a patient reference: a FHIR literal reference to a Patient,
+ * "Patient/<id>" (id: 1-64 of A-Z a-z 0-9 - .), optionally with
+ * "/_history/<id>", the same after an absolute http(s) base URL, or
+ * "urn:uuid:<8-4-4-4-12 hex>"; at most GP_EXPORT_PATIENT_REF_MAX bytes.
+ * 422 "invalid_value" on field patient_reference otherwise.
+ */
+gp_status gp_export_check_reference(const char *ref, gp_api_error *err);
+
+/**
+ * Take the output options (format, patient_reference) out of key/value
+ * pairs: matching pairs are validated, stored in *out and removed from kv
+ * (*n shrinks; the order of the rest is kept). A repeated option is 422
+ * duplicate_field; a patient_reference without format=fhir (or Accept
+ * FHIR, which the caller checks afterwards) is allowed here.
+ */
+gp_status gp_export_take_kv(gp_api_kv *kv, size_t *n, gp_export_request *out,
+                            gp_api_error *err);
+
+/**
+ * The same for a JSON body: if it is an object with "format" or
+ * "patient_reference" members, they are validated and stored in *out and
+ * *stripped is a malloc'd copy of the body without them (the caller frees
+ * it; *stripped_len its length). Otherwise *stripped is NULL and the body
+ * goes on unchanged (malformed JSON is left to gp_api_parse_json).
+ */
+gp_status gp_export_take_json(const char *body, size_t len, gp_export_request *out,
+                              char **stripped, size_t *stripped_len, gp_api_error *err);
+
+/**
+ * Run the prediction and render ex->format (GP_EXPORT_STO or
+ * GP_EXPORT_FHIR; JSON and CSV go through gp_api_run). *out is malloc'd and
+ * NUL-terminated; the caller frees it. Errors as gp_api_run.
+ */
+gp_status gp_export_run(const gp_api_request *req, const gp_export_request *ex, char **out,
+                        size_t *out_len, gp_api_error *err);
+
+/** The Content-Type and download file name of a format. */
+const char *gp_export_content_type(gp_export_format f);
+const char *gp_export_file_name(gp_export_format f);
+
+#endif /* GP_EXPORT_H */
