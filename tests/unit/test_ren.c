@@ -1,0 +1,414 @@
+/**
+ * @file test_ren.c
+ * @brief The Ren 2007 model in the core: de Leva table, input validation,
+ *        rolling-foot derivatives, exact gradients against central finite
+ *        differences, inverse dynamics against gp_newton_euler (with the
+ *        HAT's own balance as the closing check), constraint values on
+ *        hand-made postures, and bilateral symmetry.
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "gp_body.h"
+#include "gp_deleva.h"
+#include "gp_ren.h"
+#include "testutil.h"
+
+static const gp_ren_input paper = {1.5, 1.0, 0.18, 101.7, 1.78};
+
+static void model(gp_ren_model *m)
+{
+    gp_field_error fe;
+    assert_int_equal(gp_ren_model_init(m, &paper, NULL, &fe), GP_OK);
+}
+
+/* A walking-like candidate: upright start plus fixed harmonics. */
+static void candidate(const gp_ren_model *m, double *x)
+{
+    gp_ren_standing(m, NULL, x);
+    for (int i = 0; i < GP_REN_NX; i++)
+        if (i % GP_REN_NCOEF)
+            x[i] = 0.05 * sin(1.3 * i);
+    x[GP_REN_THIGH * GP_REN_NCOEF + 1] = 0.35;  /* thigh swing */
+    x[GP_REN_SHANK * GP_REN_NCOEF + 1] = 0.30;
+    x[GP_REN_SHANK * GP_REN_NCOEF + 2] = -0.25;
+}
+
+/* ---- de Leva ------------------------------------------------------------ */
+
+static void test_deleva_table(void **state)
+{
+    (void)state;
+    for (int sex = 0; sex < GP_DELEVA_SEX_COUNT; sex++) {
+        /* whole body: head, trunk, 2 x (upper arm, forearm, hand, thigh, shank, foot) */
+        const gp_deleva_segment body[] = {GP_DELEVA_HEAD, GP_DELEVA_TRUNK, GP_DELEVA_UPPER_ARM,
+                                          GP_DELEVA_FOREARM, GP_DELEVA_HAND, GP_DELEVA_THIGH,
+                                          GP_DELEVA_SHANK, GP_DELEVA_FOOT};
+        const double mult[] = {1, 1, 2, 2, 2, 2, 2, 2};
+        double sum = 0;
+        for (size_t i = 0; i < sizeof body / sizeof body[0]; i++)
+            sum += mult[i] * gp_deleva_table(body[i], (gp_deleva_sex)sex)->mass_fraction;
+        TU_NEAR(sum, 1.0, 0.002); /* de Leva's masses add to 100 % within rounding */
+    }
+    const gp_deleva_row *t = gp_deleva_table(GP_DELEVA_THIGH, GP_DELEVA_MALE);
+    TU_NEAR(t->mass_fraction, 0.1416, 1e-12);
+    TU_NEAR(t->com_fraction, 0.4095, 1e-12);
+    TU_NEAR(t->length_fraction * 1741.0, 422.2, 1e-9);
+    gp_segment s;
+    assert_int_equal(gp_deleva_segment_scaled(GP_DELEVA_THIGH, GP_DELEVA_MALE, GP_DELEVA_AXIS_SAGITTAL,
+                                              73.0, 1.741, &s), GP_OK);
+    TU_NEAR(s.mass_kg, 0.1416 * 73.0, 1e-12);
+    TU_NEAR(s.length_m, 0.4222, 1e-12);
+    TU_NEAR(s.inertia_kg_m2, s.mass_kg * pow(0.329 * 0.4222, 2), 1e-12);
+    assert_null(gp_deleva_table(GP_DELEVA_SEGMENT_COUNT, GP_DELEVA_MALE));
+    assert_int_equal(gp_deleva_segment_scaled(GP_DELEVA_FOOT, GP_DELEVA_MALE, GP_DELEVA_AXIS_SAGITTAL,
+                                              -1.0, 1.7, &s), GP_ERANGE);
+    assert_int_equal(gp_deleva_segment_scaled(GP_DELEVA_FOOT, GP_DELEVA_MALE, GP_DELEVA_AXIS_SAGITTAL,
+                                              70.0, NAN, &s), GP_ENOTFINITE);
+}
+
+/* ---- validation ---------------------------------------------------------- */
+
+static void test_validation(void **state)
+{
+    (void)state;
+    gp_ren_model m;
+    gp_field_error fe;
+    gp_ren_input in = paper;
+    in.speed_m_s = NAN;
+    assert_int_equal(gp_ren_model_init(&m, &in, NULL, &fe), GP_ENOTFINITE);
+    assert_string_equal(fe.field, "speed");
+    in = paper;
+    in.period_s = 3.0;
+    assert_int_equal(gp_ren_model_init(&m, &in, NULL, &fe), GP_ERANGE);
+    assert_string_equal(fe.field, "period");
+    in = paper;
+    in.double_stance_s = 0.5;
+    assert_int_equal(gp_ren_model_init(&m, &in, NULL, &fe), GP_ERANGE);
+    assert_string_equal(fe.field, "double_stance");
+    TU_NEAR(fe.max, 0.3, 1e-12);
+    in = paper;
+    in.body_mass_kg = 0;
+    assert_int_equal(gp_ren_model_init(&m, &in, NULL, &fe), GP_ERANGE);
+    assert_string_equal(fe.field, "body_mass");
+    in = paper;
+    in.height_m = 178; /* cm by mistake */
+    assert_int_equal(gp_ren_model_init(&m, &in, NULL, &fe), GP_ERANGE);
+    assert_string_equal(fe.field, "height");
+    gp_ren_options o;
+    gp_ren_options_default(&o);
+    o.samples = 201; /* odd: the half-cycle shift must land on a sample */
+    assert_int_equal(gp_ren_model_init(&m, &paper, &o, &fe), GP_ERANGE);
+    assert_string_equal(fe.field, "samples");
+    assert_int_equal(gp_ren_model_init(NULL, &paper, NULL, &fe), GP_EINVAL);
+    model(&m);
+    double x[GP_REN_NX], e;
+    gp_ren_standing(&m, NULL, x);
+    x[3] = INFINITY;
+    assert_int_equal(gp_ren_evaluate(&m, x, &e, NULL, NULL, NULL), GP_ENOTFINITE);
+}
+
+/* ---- anthropometry and the rolling foot --------------------------------- */
+
+static void test_model_geometry(void **state)
+{
+    (void)state;
+    gp_ren_model m;
+    model(&m);
+    const double M = paper.body_mass_kg;
+    const double total = m.hat.mass_kg + 2 * (m.thigh.mass_kg + m.shank.mass_kg + m.foot.mass_kg);
+    TU_NEAR(total, M, 0.002 * M);
+    /* standing hip height = thigh + shank + ankle height ~ 0.53 H */
+    const double hip = m.thigh.length_m + m.shank.length_m + m.opt.foot.ankle_height * paper.height_m;
+    TU_NEAR(hip / paper.height_m, 0.53, 0.01);
+    /* rolling: at psi = 0 the ankle stands ankle_height above the ground,
+     * behind the arc's lowest point; position is continuous across the arc
+     * joints; dp, ddp are the derivatives of p (central differences, h = 1e-5,
+     * tolerance 1e-8 m/rad and 1e-5 m/rad^2) */
+    gp_vec2 p, dp, ddp;
+    gp_ren_rolling(&m, 0.0, &p, &dp, &ddp);
+    TU_NEAR(p.y, m.opt.foot.ankle_height * paper.height_m, 1e-12);
+    TU_NEAR(p.x, -m.opt.foot.forward * paper.height_m, 1e-12);
+    const double psis[] = {-0.8, -0.3, -0.1, 0.0, 0.1, 0.2, 0.4};
+    for (size_t i = 0; i < sizeof psis / sizeof psis[0]; i++) {
+        const double h = 1e-5, q = psis[i];
+        gp_vec2 pp, pm, dpp, dpm;
+        gp_ren_rolling(&m, q, &p, &dp, &ddp);
+        gp_ren_rolling(&m, q + h, &pp, &dpp, NULL);
+        gp_ren_rolling(&m, q - h, &pm, &dpm, NULL);
+        TU_NEAR((pp.x - pm.x) / (2 * h), dp.x, 1e-8);
+        TU_NEAR((pp.y - pm.y) / (2 * h), dp.y, 1e-8);
+        TU_NEAR((dpp.x - dpm.x) / (2 * h), ddp.x, 1e-5);
+        TU_NEAR((dpp.y - dpm.y) / (2 * h), ddp.y, 1e-5);
+    }
+    const double joints[] = {m.psi_heel, m.psi_toe};
+    for (int k = 0; k < 2; k++) {
+        gp_vec2 a, b, da, db;
+        gp_ren_rolling(&m, joints[k] - 1e-9, &a, &da, NULL);
+        gp_ren_rolling(&m, joints[k] + 1e-9, &b, &db, NULL);
+        TU_NEAR(a.x, b.x, 1e-8);
+        TU_NEAR(a.y, b.y, 1e-8);
+        TU_NEAR(da.x, db.x, 1e-6); /* tangent arcs: velocity continuous too */
+        TU_NEAR(da.y, db.y, 1e-6);
+    }
+}
+
+/* ---- gradients ------------------------------------------------------------ */
+
+static void test_gradients_match_finite_differences(void **state)
+{
+    (void)state;
+    gp_ren_model m;
+    model(&m);
+    double x[GP_REN_NX], g[GP_REN_NX], e;
+    candidate(&m, x);
+    const size_t nc = m.n_con;
+    double *c = malloc(sizeof(double) * nc), *jac = malloc(sizeof(double) * nc * GP_REN_NX);
+    double *cp = malloc(sizeof(double) * nc), *cm = malloc(sizeof(double) * nc);
+    assert_non_null(c);
+    assert_non_null(jac);
+    assert_non_null(cp);
+    assert_non_null(cm);
+    assert_int_equal(gp_ren_evaluate(&m, x, &e, g, c, jac), GP_OK);
+    /* central differences, h = 1e-6 rad: truncation O(h^2 f''') and rounding
+     * O(eps f / h) are both below 1e-6 relative; the analytic derivative must
+     * agree to 1e-5 relative (|fd - an| <= 1e-5 (1 + |an|)). Samples that
+     * lie near an arc joint of the rolling sole are piecewise-smooth, so
+     * the candidate is chosen away from them (checked by the agreement). */
+    const double h = 1e-6;
+    double worst_g = 0, worst_j = 0;
+    for (int i = 0; i < GP_REN_NX; i++) {
+        double xp[GP_REN_NX], ep, em;
+        memcpy(xp, x, sizeof xp);
+        xp[i] = x[i] + h;
+        assert_int_equal(gp_ren_evaluate(&m, xp, &ep, NULL, cp, NULL), GP_OK);
+        xp[i] = x[i] - h;
+        assert_int_equal(gp_ren_evaluate(&m, xp, &em, NULL, cm, NULL), GP_OK);
+        const double fd = (ep - em) / (2 * h);
+        const double rg = fabs(fd - g[i]) / (1 + fabs(g[i]));
+        if (rg > worst_g)
+            worst_g = rg;
+        for (size_t k = 0; k < nc; k++) {
+            const double fj = (cp[k] - cm[k]) / (2 * h), an = jac[k * GP_REN_NX + (size_t)i];
+            const double rj = fabs(fj - an) / (1 + fabs(an));
+            if (rj > worst_j)
+                worst_j = rj;
+        }
+    }
+    TU_NEAR(worst_g, 0.0, 1e-5);
+    TU_NEAR(worst_j, 0.0, 1e-5);
+    free(c);
+    free(jac);
+    free(cp);
+    free(cm);
+}
+
+/* ---- inverse dynamics vs gp_newton_euler ----------------------------------- */
+
+static gp_angle angle_of(const gp_ren_model *m, const double *x, gp_ren_dof j, int left, double t)
+{
+    return gp_ren_angle(m, x, j, t + (left ? 0.5 * m->in.period_s : 0.0));
+}
+
+static void test_inverse_dynamics_matches_newton_euler(void **state)
+{
+    (void)state;
+    gp_ren_model m;
+    model(&m);
+    double x[GP_REN_NX];
+    candidate(&m, x);
+    const size_t n = m.opt.samples;
+    gp_ren_sample *s = calloc(n, sizeof *s);
+    assert_non_null(s);
+    assert_int_equal(gp_ren_trajectory(&m, x, s, n, NULL), GP_OK);
+    const double tolF = 1e-8 * m.body_weight_N, tolM = 1e-8 * m.body_weight_N;
+    for (size_t i = 0; i < n; i++) {
+        const double t = s[i].t_s;
+        const int base = s[i].cycle < 0.5 ? 0 : 1;
+        /* base ankle from the rolling sole */
+        const gp_angle fb = angle_of(&m, x, GP_REN_FOOT, base, t);
+        gp_vec2 p, dp, ddp;
+        gp_ren_rolling(&m, fb.theta_rad - 0.5 * GP_PI, &p, &dp, &ddp);
+        gp_point ankle[2], knee[2], hip;
+        ankle[base].pos_m = s[i].ankle_m[base];
+        TU_NEAR(p.x + (base ? 0.5 * m.stride_m : 0.0), ankle[base].pos_m.x, 1e-12);
+        ankle[base].vel_m_s.x = dp.x * fb.omega_rad_s;
+        ankle[base].vel_m_s.y = dp.y * fb.omega_rad_s;
+        ankle[base].acc_m_s2.x = ddp.x * fb.omega_rad_s * fb.omega_rad_s + dp.x * fb.alpha_rad_s2;
+        ankle[base].acc_m_s2.y = ddp.y * fb.omega_rad_s * fb.omega_rad_s + dp.y * fb.alpha_rad_s2;
+        gp_angle sh[2], th[2], ft[2];
+        for (int k = 0; k < 2; k++) {
+            sh[k] = angle_of(&m, x, GP_REN_SHANK, k, t);
+            th[k] = angle_of(&m, x, GP_REN_THIGH, k, t);
+            ft[k] = angle_of(&m, x, GP_REN_FOOT, k, t);
+        }
+        const int o = 1 - base;
+        knee[base] = gp_point_on_segment(&ankle[base], &sh[base], -m.shank.length_m);
+        hip = gp_point_on_segment(&knee[base], &th[base], -m.thigh.length_m);
+        knee[o] = gp_point_on_segment(&hip, &th[o], m.thigh.length_m);
+        ankle[o] = gp_point_on_segment(&knee[o], &sh[o], m.shank.length_m);
+        TU_NEAR(ankle[o].pos_m.x, s[i].ankle_m[o].x, 1e-12);
+        TU_NEAR(hip.pos_m.y, s[i].hip_m.y, 1e-12);
+        gp_vec2 Fh_sum = {0, 0};
+        double Mh_sum = 0;
+        for (int k = 0; k < 2; k++) {
+            /* ground load on foot k, referred to its ankle */
+            gp_load ground = {{s[i].grf_x_N[k], s[i].grf_y_N[k]}, 0.0, ankle[k].pos_m};
+            if (isfinite(s[i].cop_x_m[k]))
+                ground.moment_Nm = (s[i].cop_x_m[k] - ankle[k].pos_m.x) * s[i].grf_y_N[k] +
+                                   ankle[k].pos_m.y * s[i].grf_x_N[k];
+            else {
+                TU_NEAR(s[i].grf_y_N[k], 0.0, 1e-9);
+                TU_NEAR(s[i].grf_x_N[k], 0.0, 1e-9);
+            }
+            /* foot COM off the sole line: a rotated axis through it */
+            const double r = hypot(m.foot_com_u, m.foot_com_n), beta = atan2(m.foot_com_n, m.foot_com_u);
+            gp_angle rot = ft[k];
+            rot.theta_rad += beta;
+            const gp_point fc = gp_point_on_segment(&ankle[k], &rot, r);
+            const gp_load La = gp_newton_euler_com(&m.foot, &ankle[k], &fc, ft[k].alpha_rad_s2, &ground);
+            TU_NEAR(-La.moment_Nm, s[i].ankle_plantarflexor_Nm[k], tolM);
+            const gp_load da = {{-La.force_N.x, -La.force_N.y}, -La.moment_Nm, ankle[k].pos_m};
+            const gp_load Lk = gp_newton_euler(&m.shank, &knee[k], &sh[k], &da);
+            TU_NEAR(Lk.moment_Nm, s[i].knee_extensor_Nm[k], tolM);
+            const gp_load dk = {{-Lk.force_N.x, -Lk.force_N.y}, -Lk.moment_Nm, knee[k].pos_m};
+            const gp_load Lh = gp_newton_euler(&m.thigh, &hip, &th[k], &dk);
+            TU_NEAR(-Lh.moment_Nm, s[i].hip_extensor_Nm[k], tolM);
+            Fh_sum.x += Lh.force_N.x;
+            Fh_sum.y += Lh.force_N.y;
+            Mh_sum += Lh.moment_Nm;
+            /* joint power = moment on the distal segment x relative rate */
+            const gp_angle hat = gp_ren_angle(&m, x, GP_REN_HAT, t);
+            TU_NEAR(s[i].power_W[k][0], Lh.moment_Nm * (th[k].omega_rad_s - hat.omega_rad_s), 1e-6);
+        }
+        /* the HAT closes the loop: what it needs at the hip is exactly the
+         * reaction of what the thighs receive (whole-body balance, eq. 6) */
+        const gp_angle hat = gp_ren_angle(&m, x, GP_REN_HAT, t);
+        const gp_load none = {{0, 0}, 0, hip.pos_m};
+        const gp_load LH = gp_newton_euler(&m.hat, &hip, &hat, &none);
+        TU_NEAR(LH.force_N.x, -Fh_sum.x, tolF);
+        TU_NEAR(LH.force_N.y, -Fh_sum.y, tolF);
+        TU_NEAR(LH.moment_Nm, -Mh_sum, tolM);
+    }
+    free(s);
+}
+
+/* ---- hand-made postures -------------------------------------------------- */
+
+static void test_standing_still(void **state)
+{
+    (void)state;
+    gp_ren_model m;
+    model(&m);
+    double x[GP_REN_NX], e;
+    gp_ren_standing(&m, NULL, x);
+    const size_t n = m.opt.samples;
+    gp_ren_sample *s = calloc(n, sizeof *s);
+    double *c = malloc(sizeof(double) * m.n_con);
+    assert_non_null(s);
+    assert_non_null(c);
+    assert_int_equal(gp_ren_evaluate(&m, x, &e, NULL, c, NULL), GP_OK);
+    TU_NEAR(e, 0.0, 1e-9); /* nothing moves: no work */
+    gp_ren_summary sm;
+    assert_int_equal(gp_ren_trajectory(&m, x, s, n, &sm), GP_OK);
+    for (size_t i = 0; i < n; i++) {
+        TU_NEAR(s[i].grf_y_N[0] + s[i].grf_y_N[1], m.body_weight_N, 1e-9 * m.body_weight_N);
+        TU_NEAR(s[i].grf_x_N[0] + s[i].grf_x_N[1], 0.0, 1e-9);
+        TU_NEAR(s[i].knee_flexion_rad[0], 0.0, 1e-15);
+        TU_NEAR(s[i].trunk_lean_rad, 0.0, 1e-15);
+    }
+    /* standing straight: knee exactly at its hyperextension limit (c = 0),
+     * ankle within range, vertical force positive; the feet are together,
+     * so in double support the trailing foot misses its foothold half a
+     * stride back by the step length: the closure constraint holds it */
+    const size_t k0 = m.group_start[GP_REN_C_KNEE];
+    TU_NEAR(c[k0], 0.0, 1e-15);
+    const size_t v0 = m.group_start[GP_REN_C_VERTICAL];
+    TU_NEAR(c[v0], -1.0, 1e-9);
+    const size_t c0 = m.group_start[GP_REN_C_CLOSURE];
+    TU_NEAR(c[c0], (0.5 * m.stride_m - m.opt.closure_tol_m) * 100.0, 1e-9);
+    TU_NEAR(sm.max_closure_m, 0.5 * m.stride_m, 1e-9);
+    /* the segment-range KS values are within ln(N)/rho of the true maxima */
+    const size_t s0 = m.group_start[GP_REN_C_SEGMENT];
+    TU_NEAR(c[s0], -0.5 * GP_PI, log((double)n) / m.opt.ks_rho + 1e-12);
+    free(s);
+    free(c);
+}
+
+static void test_hyperextended_knee_and_low_foot_violate(void **state)
+{
+    (void)state;
+    gp_ren_model m;
+    model(&m);
+    double x[GP_REN_NX], e;
+    gp_ren_standing(&m, NULL, x);
+    x[GP_REN_SHANK * GP_REN_NCOEF] = 0.1; /* shank ahead of the thigh: 0.1 rad hyperextension */
+    double *c = malloc(sizeof(double) * m.n_con);
+    assert_non_null(c);
+    assert_int_equal(gp_ren_evaluate(&m, x, &e, NULL, c, NULL), GP_OK);
+    TU_NEAR(c[m.group_start[GP_REN_C_KNEE]], 0.1, 1e-12);
+    /* swing clearance: with everything still the swing foot stays on the
+     * ground, so mid-swing asks for the full clearance (in cm) */
+    double worst = -1e9;
+    for (size_t i = m.group_start[GP_REN_C_CLEARANCE]; i < m.group_start[GP_REN_C_CLEARANCE + 1]; i++)
+        if (c[i] > worst)
+            worst = c[i];
+    assert_true(worst > 0.9 * m.opt.clearance_m * 100.0);
+    free(c);
+}
+
+/* ---- symmetry -------------------------------------------------------------- */
+
+static void test_symmetry(void **state)
+{
+    (void)state;
+    gp_ren_model m;
+    model(&m);
+    double x[GP_REN_NX];
+    candidate(&m, x);
+    /* a HAT with even harmonics only repeats every half cycle: then the left
+     * side is the right side half a cycle later, for every output */
+    for (int k = 1; k <= GP_REN_ORDER; k += 2) {
+        x[GP_REN_HAT * GP_REN_NCOEF + 2 * k - 1] = 0.0;
+        x[GP_REN_HAT * GP_REN_NCOEF + 2 * k] = 0.0;
+    }
+    const size_t n = m.opt.samples, h = n / 2;
+    gp_ren_sample *s = calloc(n, sizeof *s);
+    assert_non_null(s);
+    assert_int_equal(gp_ren_trajectory(&m, x, s, n, NULL), GP_OK);
+    const double tol = 1e-9 * m.body_weight_N;
+    for (size_t i = 0; i < n; i++) {
+        const gp_ren_sample *a = &s[i], *b = &s[(i + h) % n];
+        TU_NEAR(a->knee_flexion_rad[0], b->knee_flexion_rad[1], 1e-12);
+        TU_NEAR(a->grf_y_N[0], b->grf_y_N[1], tol);
+        TU_NEAR(a->grf_x_N[0], b->grf_x_N[1], tol);
+        TU_NEAR(a->hip_extensor_Nm[0], b->hip_extensor_Nm[1], tol);
+        TU_NEAR(a->knee_extensor_Nm[0], b->knee_extensor_Nm[1], tol);
+        TU_NEAR(a->ankle_plantarflexor_Nm[0], b->ankle_plantarflexor_Nm[1], tol);
+        TU_NEAR(a->ankle_m[0].y, b->ankle_m[1].y, 1e-12);
+        TU_NEAR(a->ankle_m[0].x + 0.5 * m.stride_m - (i + h >= n ? m.stride_m : 0.0), b->ankle_m[1].x, 1e-9);
+    }
+    free(s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_deleva_table),
+        cmocka_unit_test(test_validation),
+        cmocka_unit_test(test_model_geometry),
+        cmocka_unit_test(test_gradients_match_finite_differences),
+        cmocka_unit_test(test_inverse_dynamics_matches_newton_euler),
+        cmocka_unit_test(test_standing_still),
+        cmocka_unit_test(test_hyperextended_knee_and_low_foot_violate),
+        cmocka_unit_test(test_symmetry),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
