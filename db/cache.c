@@ -322,6 +322,30 @@ gp_db_status gp_db_get(gp_db *db, const char *key, char **body, size_t *len, cha
     return result;
 }
 
+gp_db_status gp_db_touch(gp_db *db, const char *key, char *errbuf, size_t errlen)
+{
+    if (db == NULL || key == NULL) {
+        snprintf(errbuf, errlen, "gp_db_touch: bad arguments");
+        return GP_DB_ERROR;
+    }
+    conn *c = acquire(db);
+    sqlite3_stmt *t = c->st[S_TOUCH];
+    int rc = sqlite3_bind_int64(t, 1, now_ms());
+    if (rc == SQLITE_OK)
+        rc = sqlite3_bind_text(t, 2, key, -1, SQLITE_STATIC);
+    if (rc == SQLITE_OK)
+        rc = sqlite3_step(t);
+    gp_db_status result = GP_DB_OK;
+    if (rc != SQLITE_DONE) {
+        set_err(errbuf, errlen, "cache touch failed", c->db, rc);
+        result = GP_DB_ERROR;
+    }
+    sqlite3_reset(t);
+    sqlite3_clear_bindings(t);
+    release(db, c);
+    return result;
+}
+
 /** Delete the least recently used rows beyond max_rows; recount. */
 static int evict(gp_db *db, conn *c, char *errbuf, size_t errlen)
 {

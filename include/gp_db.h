@@ -62,6 +62,13 @@ gp_db_status gp_db_get(gp_db *db, const char *key, char **body, size_t *len, cha
 gp_db_status gp_db_put(gp_db *db, const char *key, const char *model_version,
                        const char *body, size_t len, char *errbuf, size_t errlen);
 
+/**
+ * Mark a key's row as used now (for rows served from a cache in front of
+ * this one, so SQLite's LRU eviction still sees them). A missing row is no
+ * error: nothing to refresh.
+ */
+gp_db_status gp_db_touch(gp_db *db, const char *key, char *errbuf, size_t errlen);
+
 /** Rows in the cache as this process counts them (cheap; for metrics). */
 long long gp_db_rows(gp_db *db);
 
