@@ -122,7 +122,7 @@ static void copy_upper_name(char *dst, const unsigned char *src, size_t n)
 static gp_status parse_params(gp_lab_c3d *c, const c3d_in *in, size_t start,
                               size_t end, gp_lab_error *err)
 {
-    char groups[128][GP_LAB_NAME_MAX];
+    char groups[129][GP_LAB_NAME_MAX]; /* group ids 1..128 (id byte -1..-128) */
     memset(groups, 0, sizeof groups);
     size_t cap = 0;
     int *gid = NULL; /* group id of each parameter, resolved at the end */
@@ -334,7 +334,7 @@ static double length_factor(const char *u)
         return 1.0;
     if (gp_lab__strieq(u, "in"))
         return 0.0254;
-    return NAN;
+    return GP_LAB_NAN;
 }
 
 static gp_lab_axis screen_axis(const char *s)
@@ -570,7 +570,7 @@ static gp_status build_forces(gp_lab_c3d *c, const gp_lab_c3d_options *opt,
                 double e[3] = {ex[k], ey[k], ez[k]};
                 pl->force_n[s * 3 + (size_t)k] = e[0] * F[0] + e[1] * F[1] + e[2] * F[2];
                 pl->cop_m[s * 3 + (size_t)k] =
-                    cop_ok ? e[0] * cop[0] + e[1] * cop[1] + ctr[k] : (double)NAN;
+                    cop_ok ? e[0] * cop[0] + e[1] * cop[1] + ctr[k] : GP_LAB_NAN;
                 pl->moment_nm[s * 3 + (size_t)k] = cop_ok ? e[2] * tz : 0.0;
             }
         }
@@ -816,19 +816,19 @@ gp_status gp_lab_c3d_parse(const void *buf, size_t len,
                 double w = rd_f32(&in, o + 12);
                 valid = w >= 0 && w < 65536.0 && isfinite(xyz[0]) &&
                         isfinite(xyz[1]) && isfinite(xyz[2]);
-                r = valid ? (double)((unsigned)w & 0xffu) * ascale : (double)NAN;
+                r = valid ? (double)((unsigned)w & 0xffu) * ascale : GP_LAB_NAN;
             } else {
                 for (int k = 0; k < 3; k++)
                     xyz[k] = (double)rd_i16(&in, o + (size_t)k * 2) * ascale;
                 int w = rd_i16(&in, o + 6);
                 valid = w >= 0;
-                r = valid ? (double)(w & 0xff) * ascale : (double)NAN;
+                r = valid ? (double)(w & 0xff) * ascale : GP_LAB_NAN;
             }
             double u = m->kind[i] == GP_LAB_POINT_MARKER ? c->length_to_m : 1.0;
             size_t at = f * (size_t)n_points + i;
             for (int k = 0; k < 3; k++)
-                m->xyz_m[at * 3 + (size_t)k] = valid ? xyz[k] * u : (double)NAN;
-            m->residual_m[at] = valid ? r * u : (double)NAN;
+                m->xyz_m[at * 3 + (size_t)k] = valid ? xyz[k] * u : GP_LAB_NAN;
+            m->residual_m[at] = valid ? r * u : GP_LAB_NAN;
         }
     }
 

@@ -129,7 +129,7 @@ int gp_lab__number(const char *s, size_t n, double *out)
     size_t i = 0;
     if (n == 3 && (s[0] == 'n' || s[0] == 'N') && (s[1] == 'a' || s[1] == 'A') &&
         (s[2] == 'n' || s[2] == 'N')) {
-        *out = NAN;
+        *out = GP_LAB_NAN;
         return 0;
     }
     if (n == 0 || n >= sizeof tmp)
@@ -340,7 +340,7 @@ gp_status gp_lab_forces_average(const gp_lab_forces *in, size_t per_frame,
             for (int k = 0; k < 3; k++) {
                 b->force_n[i * 3 + (size_t)k] = fs[k] / (double)per_frame;
                 b->moment_nm[i * 3 + (size_t)k] = ms[k] / (double)per_frame;
-                b->cop_m[i * 3 + (size_t)k] = wsum > 0 ? cs[k] / wsum : (double)NAN;
+                b->cop_m[i * 3 + (size_t)k] = wsum > 0 ? cs[k] / wsum : GP_LAB_NAN;
             }
         }
     }

@@ -7,7 +7,12 @@
 
 #include <stddef.h>
 
+#include <math.h>
+
 #include "gp_lab.h"
+
+/** A double NaN (NAN is a float, which -Wdouble-promotion flags). */
+#define GP_LAB_NAN ((double)NAN)
 
 /** Fill *err (if not NULL) and return st. Any of line/frame/offset may be 0/-1/-1. */
 gp_status gp_lab__fail(gp_lab_error *err, gp_status st, long line, long frame,

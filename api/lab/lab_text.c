@@ -287,7 +287,7 @@ static gp_status parse_rows(gp_lab_table *t, lines *L, char sep,
             }
             double v;
             if (cn == 0) {
-                v = NAN;
+                v = GP_LAB_NAN;
             } else {
                 int r = gp_lab__number(cp, cn, &v);
                 if (r == -2)
@@ -820,7 +820,7 @@ gp_status gp_lab_trc_parse(const void *buf, size_t len, gp_lab_markers **out,
         return gp_lab__fail(err, GP_ESIZE, L.lineno, -1, -1, NULL, NULL,
                             "truncated header (DataRate ... line and its values)");
     char ksep = pick_sep(kp, kn, 0), vsep = pick_sep(vp, vn, 0);
-    double rate = NAN, to_m = NAN;
+    double rate = GP_LAB_NAN, to_m = GP_LAB_NAN;
     size_t n_frames = 0, n_markers = 0;
     int have_frames = 0, have_markers = 0;
     cells kc;
@@ -833,7 +833,7 @@ gp_status gp_lab_trc_parse(const void *buf, size_t len, gp_lab_markers **out,
             break;
         char key[GP_LAB_NAME_MAX];
         cell_name(key, kcp, kcn);
-        double v = NAN;
+        double v = GP_LAB_NAN;
         int num = gp_lab__number(cp, cn, &v) == 0;
         if (strcmp(key, "DataRate") == 0) {
             if (!num || !(v > 0) || v > 1e6)
@@ -952,7 +952,7 @@ gp_status gp_lab_trc_parse(const void *buf, size_t len, gp_lab_markers **out,
             }
             const char *col = i == 0 ? "Frame#" : i == 1 ? "Time"
                               : m->names[(i - 2) / 3];
-            double v = NAN;
+            double v = GP_LAB_NAN;
             int r = cn == 0 ? (i < 2 ? -1 : 0) : gp_lab__number(cp, cn, &v);
             if (r == -2) {
                 st = gp_lab__fail(err, GP_ENOTFINITE, L.lineno, (long)f, -1,
@@ -992,7 +992,7 @@ gp_status gp_lab_trc_parse(const void *buf, size_t len, gp_lab_markers **out,
             goto fail;
         }
         for (; i < row_cells; i++)
-            xyz[i - 2] = NAN; /* trailing gaps */
+            xyz[i - 2] = GP_LAB_NAN; /* trailing gaps */
         f++;
     }
     if (f != n_frames) {

@@ -25,3 +25,34 @@ lab-test: $(LAB_TEST_BIN)
 
 TEST_TARGETS += lab-test
 SAN_TEST_TARGETS += lab-test
+
+# ---- fuzzing: one libFuzzer harness per parser (clang) -------------------
+# make fuzz-lab-short   10 s each (part of `make test`)
+# make fuzz-lab         FUZZ_SECONDS each (default 300; part of `make fuzz`)
+FUZZ_CC ?= clang
+FUZZ_SECONDS ?= 300
+FUZZ_SHORT_SECONDS ?= 10
+LAB_FUZZ_BIN := $(patsubst tests/fuzz/%.c,$(BUILD)/fuzz/%,$(sort $(wildcard tests/fuzz/fuzz_lab_*.c)))
+LAB_FUZZ_FLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -Iinclude \
+        -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+
+$(BUILD)/fuzz/fuzz_lab_%: tests/fuzz/fuzz_lab_%.c $(LAB_SRC) api/lab/lab_internal.h include/gp_lab.h
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(LAB_FUZZ_FLAGS) $(WARN) $(filter %.c,$^) -o $@ -lm
+
+.PHONY: fuzz-lab fuzz-lab-short lab-fuzz-corpus
+fuzz-lab-short: $(LAB_FUZZ_BIN)
+	@tests/lab/run_fuzz.sh $(FUZZ_SHORT_SECONDS) $(BUILD)/fuzz/short $(LAB_FUZZ_BIN)
+
+fuzz-lab: $(LAB_FUZZ_BIN)
+	@tests/lab/run_fuzz.sh $(FUZZ_SECONDS) $(BUILD)/fuzz/long $(LAB_FUZZ_BIN)
+
+# regenerate the committed seed corpora (tests/fuzz/corpus/)
+$(BUILD)/tests/lab/gen_fuzz_corpus: $(BUILD)/tests/lab/gen_fuzz_corpus.o $(LAB_TEST_EXTRA)
+	$(CC) $(LDFLAGS) $^ -o $@ -lm
+lab-fuzz-corpus: $(BUILD)/tests/lab/gen_fuzz_corpus
+	@mkdir -p tests/fuzz/corpus/c3d tests/fuzz/corpus/trc tests/fuzz/corpus/table
+	$<
+
+TEST_TARGETS += fuzz-lab-short
+FUZZ_TARGETS += fuzz-lab

@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include <dirent.h>
 
 #include "c3d_writer.h"
 #include "gp_lab.h"
@@ -757,6 +758,60 @@ static void test_real_force_plates(void **state)
     }
 }
 
+/* ---- fuzz corpora replay ---------------------------------------------- */
+
+/* Every seed and every crash input the fuzzers found (tests/fuzz/corpus/,
+ * crash-* files) goes through its parser again: under ASan+UBSan in the
+ * sanitizer pass this is the regression test of each fixed crash. */
+static void test_fuzz_corpus_replay(void **state)
+{
+    (void)state;
+    static const char *const dirs[] = {"tests/fuzz/corpus/c3d", "tests/fuzz/corpus/trc",
+                                       "tests/fuzz/corpus/table"};
+    size_t files = 0;
+    for (int d = 0; d < 3; d++) {
+        DIR *dir = opendir(dirs[d]);
+        if (dir == NULL) {
+            print_message("[  SKIPPED ] %s is absent (run from the repository root)\n", dirs[d]);
+            skip();
+        }
+        struct dirent *de;
+        while ((de = readdir(dir)) != NULL) {
+            if (de->d_name[0] == '.')
+                continue;
+            char path[512];
+            snprintf(path, sizeof path, "%s/%s", dirs[d], de->d_name);
+            void *buf = NULL;
+            size_t len = 0;
+            assert_int_equal(gp_lab_read_file(path, 0, &buf, &len, NULL), GP_OK);
+            if (d == 0) {
+                gp_lab_c3d *c = NULL;
+                if (gp_lab_c3d_parse(buf, len, NULL, &c, NULL) == GP_OK)
+                    gp_lab_c3d_free(c);
+            } else if (d == 1) {
+                gp_lab_markers *m = NULL;
+                if (gp_lab_trc_parse(buf, len, &m, NULL) == GP_OK)
+                    gp_lab_markers_free(m);
+            } else {
+                gp_lab_table *t = NULL;
+                if (gp_lab_table_parse(buf, len, &t, NULL) == GP_OK) {
+                    gp_lab_markers *m = NULL;
+                    gp_lab_forces *f = NULL;
+                    if (gp_lab_markers_from_table(t, &m, NULL) == GP_OK)
+                        gp_lab_markers_free(m);
+                    if (gp_lab_forces_from_table(t, NULL, 0, &f, NULL) == GP_OK)
+                        gp_lab_forces_free(f);
+                    gp_lab_table_free(t);
+                }
+            }
+            free(buf);
+            files++;
+        }
+        closedir(dir);
+    }
+    assert_true(files >= 10);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -779,6 +834,7 @@ int main(void)
         cmocka_unit_test(test_real_reference_values),
         cmocka_unit_test(test_real_eb015_identical),
         cmocka_unit_test(test_real_force_plates),
+        cmocka_unit_test(test_fuzz_corpus_replay),
     };
     return cmocka_run_group_tests_name("lab_c3d", tests, NULL, NULL);
 }
