@@ -16,6 +16,7 @@
 #include <microhttpd.h>
 
 #include "gp_db.h"
+#include "gp_hot.h"
 
 /* ---- configuration ------------------------------------------------------ */
 
@@ -29,6 +30,7 @@ typedef struct gp_server_config {
     size_t max_body_bytes;
     unsigned max_connections;
     long long cache_max_rows;
+    size_t hot_cache_bytes;      /**< in-memory LRU of hot bodies; 0 = off */
     int busy_timeout_ms;
     unsigned connection_timeout_s;
     int log_level;
@@ -77,6 +79,7 @@ typedef struct gp_metrics {
 typedef struct gp_server {
     const gp_server_config *cfg;
     gp_db *db;
+    gp_hot *hot; /**< NULL when --hot-cache-bytes is 0 */
     gp_metrics metrics;
     atomic_int inflight; /**< requests between first callback and completion */
     struct timespec started;
@@ -133,6 +136,14 @@ void gp_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
 enum MHD_Result gp_http_respond(gp_req *r, struct MHD_Connection *conn, int status,
                                 const char *content_type, char *body, size_t len,
                                 const char *const *headers);
+/**
+ * Queue a response whose body stays owned by someone else: release(cls) is
+ * called once MHD is done with it (also when queueing fails).
+ */
+enum MHD_Result gp_http_respond_ref(gp_req *r, struct MHD_Connection *conn, int status,
+                                    const char *content_type, const char *body, size_t len,
+                                    void (*release)(void *), void *cls,
+                                    const char *const *headers);
 /** Queue {"error":{...}}. */
 enum MHD_Result gp_http_error(gp_req *r, struct MHD_Connection *conn, int status,
                               const char *code, const char *message);

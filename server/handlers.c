@@ -17,6 +17,8 @@
 
 #define MAX_QUERY_FIELDS 32
 #define CACHE_CONTROL "public, max-age=86400"
+/** A body served from memory refreshes its SQLite row this often [ms]. */
+#define HOT_TOUCH_INTERVAL_MS 10000
 
 static enum MHD_Result api_error(gp_req *r, struct MHD_Connection *conn, const gp_api_error *e)
 {
@@ -33,6 +35,15 @@ static gp_api_format wanted_format(struct MHD_Connection *conn)
     if (acc != NULL && strstr(acc, "text/csv") != NULL && strstr(acc, "application/json") == NULL)
         return GP_API_FORMAT_CSV;
     return GP_API_FORMAT_JSON;
+}
+
+static void hot_release(void *entry) { gp_hot_release(entry); }
+
+static long long wall_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return (long long)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
 }
 
 static enum MHD_Result predict(gp_server *s, gp_req *r, struct MHD_Connection *conn,
@@ -59,6 +70,22 @@ static enum MHD_Result predict(gp_server *s, gp_req *r, struct MHD_Connection *c
     }
 
     char dberr[256];
+    /* Hot bodies in memory first: the exact bytes of a hit, sent by reference. */
+    gp_hot_entry *he = gp_hot_get(s->hot, key);
+    if (he != NULL) {
+        atomic_fetch_add(&s->metrics.cache_hits, 1);
+        r->cache = "hit";
+        if (gp_hot_touch_due(he, wall_ms(), HOT_TOUCH_INTERVAL_MS) &&
+            gp_db_touch(s->db, key, dberr, sizeof dberr) != GP_DB_OK) {
+            atomic_fetch_add(&s->metrics.cache_errors, 1);
+            gp_log(s, GP_LOG_WARN, "event=cache_error op=touch %s", dberr);
+        }
+        size_t hlen;
+        const char *hbody = gp_hot_body(he, &hlen);
+        const char *const hdr[] = {MHD_HTTP_HEADER_ETAG, etag, MHD_HTTP_HEADER_CACHE_CONTROL,
+                                   CACHE_CONTROL, "X-Cache", "hit", NULL};
+        return gp_http_respond_ref(r, conn, 200, ctype, hbody, hlen, hot_release, he, hdr);
+    }
     char *body = NULL;
     size_t len = 0;
     gp_db_status ds = gp_db_get(s->db, key, &body, &len, dberr, sizeof dberr);
@@ -67,6 +94,8 @@ static enum MHD_Result predict(gp_server *s, gp_req *r, struct MHD_Connection *c
         r->cache = "hit";
         if (fmt == GP_API_FORMAT_JSON)
             gp_api_mark_cached(body, len);
+        /* Asked for twice: keep it in memory (a one-off miss never is). */
+        gp_hot_put(s->hot, key, body, len);
         const char *const hdr[] = {MHD_HTTP_HEADER_ETAG, etag, MHD_HTTP_HEADER_CACHE_CONTROL,
                                    CACHE_CONTROL, "X-Cache", "hit", NULL};
         return gp_http_respond(r, conn, 200, ctype, body, len, hdr);

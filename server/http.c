@@ -92,6 +92,10 @@ void gp_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
     *req_cls = NULL;
 }
 
+static enum MHD_Result respond_with(gp_req *r, struct MHD_Connection *conn, int status,
+                                    const char *content_type, struct MHD_Response *resp,
+                                    const char *const *headers);
+
 enum MHD_Result gp_http_respond(gp_req *r, struct MHD_Connection *conn, int status,
                                 const char *content_type, char *body, size_t len,
                                 const char *const *headers)
@@ -103,6 +107,30 @@ enum MHD_Result gp_http_respond(gp_req *r, struct MHD_Connection *conn, int stat
         free(body); /* the hand-off failed: we still own it */
         return MHD_NO;
     }
+    return respond_with(r, conn, status, content_type, resp, headers);
+}
+
+enum MHD_Result gp_http_respond_ref(gp_req *r, struct MHD_Connection *conn, int status,
+                                    const char *content_type, const char *body, size_t len,
+                                    void (*release)(void *), void *cls,
+                                    const char *const *headers)
+{
+    /* No copy: MHD sends from body and calls release(cls) when done; it
+     * never writes a buffer it was given (the cast only fits its API). */
+    struct MHD_Response *resp = MHD_create_response_from_buffer_with_free_callback_cls(
+        len, (void *)(uintptr_t)body, release, cls);
+    if (resp == NULL) {
+        release(cls);
+        return MHD_NO;
+    }
+    return respond_with(r, conn, status, content_type, resp, headers);
+}
+
+/** Headers on a created response, queue it, drop our reference. */
+static enum MHD_Result respond_with(gp_req *r, struct MHD_Connection *conn, int status,
+                                    const char *content_type, struct MHD_Response *resp,
+                                    const char *const *headers)
+{
     if (content_type != NULL)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, content_type);
     MHD_add_response_header(resp, "X-Content-Type-Options", "nosniff");

@@ -103,9 +103,14 @@ int main(int argc, char **argv)
         return 1;
     }
 
+    srv.hot = gp_hot_new(cfg.hot_cache_bytes); /* NULL (off) if 0 or no memory */
+    if (cfg.hot_cache_bytes > 0 && srv.hot == NULL)
+        gp_log(&srv, GP_LOG_WARN, "event=hot_cache_off reason=out_of_memory");
+
     unsigned port = 0;
     int lfd = open_listener(&cfg, &port);
     if (lfd < 0) {
+        gp_hot_free(srv.hot);
         gp_db_close(srv.db);
         return 1;
     }
@@ -130,6 +135,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "gaitpredictd: cannot start the HTTP server on %s port %u\n", cfg.bind,
                 port);
         close(lfd);
+        gp_hot_free(srv.hot);
         gp_db_close(srv.db);
         return 1;
     }
@@ -154,6 +160,7 @@ int main(int argc, char **argv)
         gp_log(&srv, GP_LOG_WARN, "event=shutdown_timeout inflight=%d",
                atomic_load(&srv.inflight));
     MHD_stop_daemon(d);
+    gp_hot_free(srv.hot);
     gp_db_close(srv.db);
     gp_log(&srv, GP_LOG_INFO, "event=stopped");
     return 0;

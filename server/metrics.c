@@ -151,6 +151,32 @@ char *gp_metrics_render(const gp_server *s, size_t *len)
         "gaitpredict_requests_in_flight %d\n",
         load(&m->cache_hits), load(&m->cache_misses), load(&m->cache_errors),
         load(&m->not_modified), gp_db_rows(s->db), atomic_load(&s->inflight));
+    gp_hot_stats hs;
+    gp_hot_get_stats(s->hot, &hs);
+    put(&o,
+        "# HELP gaitpredict_hot_cache_hits_total Cache hits served from memory "
+        "(part of gaitpredict_cache_hits_total).\n"
+        "# TYPE gaitpredict_hot_cache_hits_total counter\n"
+        "gaitpredict_hot_cache_hits_total %llu\n"
+        "# HELP gaitpredict_hot_cache_misses_total Lookups not in memory "
+        "(then tried in the database).\n"
+        "# TYPE gaitpredict_hot_cache_misses_total counter\n"
+        "gaitpredict_hot_cache_misses_total %llu\n"
+        "# HELP gaitpredict_hot_cache_evictions_total Bodies dropped from memory "
+        "to stay within its bound.\n"
+        "# TYPE gaitpredict_hot_cache_evictions_total counter\n"
+        "gaitpredict_hot_cache_evictions_total %llu\n"
+        "# HELP gaitpredict_hot_cache_entries Bodies held in memory.\n"
+        "# TYPE gaitpredict_hot_cache_entries gauge\n"
+        "gaitpredict_hot_cache_entries %zu\n"
+        "# HELP gaitpredict_hot_cache_bytes Bytes held in memory (bound: "
+        "gaitpredict_hot_cache_max_bytes).\n"
+        "# TYPE gaitpredict_hot_cache_bytes gauge\n"
+        "gaitpredict_hot_cache_bytes %zu\n"
+        "# HELP gaitpredict_hot_cache_max_bytes The configured bound (--hot-cache-bytes).\n"
+        "# TYPE gaitpredict_hot_cache_max_bytes gauge\n"
+        "gaitpredict_hot_cache_max_bytes %zu\n",
+        hs.hits, hs.misses, hs.evictions, hs.entries, hs.bytes, s->cfg->hot_cache_bytes);
     if (o.failed) {
         free(o.p);
         return NULL;
