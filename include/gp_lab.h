@@ -22,6 +22,11 @@
  *   - Errors: the caller owns a gp_lab_error (may be NULL); on failure it says
  *     WHERE (line, frame, column name, C3D parameter GROUP:NAME, byte offset)
  *     and WHAT (message). Fields that do not apply are 0 / -1 / "".
+ *     Codes: GP_EINVAL NULL argument or unreadable file; GP_ERANGE malformed
+ *     content (bad magic, not a number, unknown unit or type, inconsistent
+ *     values); GP_ESIZE truncated input, missing column/parameter, a count
+ *     over a cap, out of memory; GP_ENOTFINITE an infinite number, or a NaN
+ *     where a value is required (time).
  *   - SI units: lengths in m, forces in N, moments in N*m, time in s, rates
  *     in Hz. Coordinates stay in the file's own lab frame (no rotation);
  *     the frame's vertical and forward axes are recorded when known.
@@ -98,9 +103,10 @@ typedef enum gp_lab_axis {
 /**
  * Which axes of the file's lab frame point up and forward, when known.
  * OpenSim files (.trc/.mot): vertical +Y, forward +X (OpenSim's ground
- * convention). C3D: from POINT:X_SCREEN / Y_SCREEN when present (Y_SCREEN
- * is the up axis on screen), else unknown; most labs use +Z up. CSV: from
- * the "# vertical_axis=+y" / "# forward_axis=+x" header comments.
+ * convention). C3D: vertical from POINT:Y_SCREEN when present (the axis
+ * drawn upwards; +Z in all eight sample files), else unknown; forward is
+ * left unknown (X_SCREEN is a display choice, not the walking direction).
+ * CSV: from the "# vertical_axis=+y" / "# forward_axis=+x" header comments.
  */
 typedef struct gp_lab_frame {
     gp_lab_axis vertical;
@@ -147,9 +153,9 @@ long gp_lab_markers_find(const gp_lab_markers *m, const char *name);
 typedef struct gp_lab_plate {
     char name[GP_LAB_NAME_MAX]; /**< "1", "2"... for C3D; the column prefix for .mot/CSV */
     int type;                   /**< C3D FORCE_PLATFORM:TYPE (1-4), 0 for tables */
-    double *force_n;            /**< [n_samples*3] GRF [N] */
-    double *cop_m;              /**< [n_samples*3] COP [m]; NaN when the vertical force is below the threshold */
-    double *moment_nm;          /**< [n_samples*3] free moment [N*m] (C3D: Tz along the plate normal; OpenSim: ground_torque_x/y/z) */
+    double *force_n;            /**< [n_samples*3] GRF [N]; C3D: the plate's reading rotated into the lab frame (vertical component > 0 in stance in all sample files) */
+    double *cop_m;              /**< [n_samples*3] COP [m]; C3D: NaN when |normal force| < cop_min_force_n */
+    double *moment_nm;          /**< [n_samples*3] free moment [N*m] (C3D: Tz along the plate normal, 0 when the COP is NaN; OpenSim: ground_torque_x/y/z) */
     int has_geometry;           /**< corners_m/origin_m valid (C3D) */
     double corners_m[4][3];     /**< FORCE_PLATFORM:CORNERS in the lab frame [m] */
     double origin_m[3];         /**< FORCE_PLATFORM:ORIGIN in the plate frame [m] */
