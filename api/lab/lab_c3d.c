@@ -301,11 +301,18 @@ static size_t param_nstrings(const gp_lab_c3d_param *p)
     return p->dims[0] == 0 ? 0 : p->count / (size_t)p->dims[0];
 }
 
-/* Label i from GROUP:BASE, BASE2, BASE3... (255 per parameter as written). */
-static void label(const gp_lab_c3d *c, const char *g, const char *base,
-                  size_t i, char *dst, size_t size)
+/* The label parameters GROUP:BASE, BASE2, BASE3... (255 labels each as
+ * written), found once so that naming n points costs O(n). */
+typedef struct labels {
+    const gp_lab_c3d_param *p[64];
+    size_t n[64];
+    int count;
+} labels;
+
+static void labels_init(const gp_lab_c3d *c, const char *g, const char *base,
+                        labels *l)
 {
-    dst[0] = '\0';
+    l->count = 0;
     for (int k = 1; k <= 64; k++) {
         char nm[GP_LAB_NAME_MAX];
         if (k == 1)
@@ -315,13 +322,33 @@ static void label(const gp_lab_c3d *c, const char *g, const char *base,
         const gp_lab_c3d_param *p = gp_lab_c3d_find(c, g, nm);
         if (p == NULL)
             return;
-        size_t n = param_nstrings(p);
-        if (i < n) {
-            param_string(p, i, dst, size);
+        l->p[l->count] = p;
+        l->n[l->count] = param_nstrings(p);
+        l->count++;
+    }
+}
+
+static void label(const labels *l, size_t i, char *dst, size_t size)
+{
+    dst[0] = '\0';
+    for (int k = 0; k < l->count; k++) {
+        if (i < l->n[k]) {
+            param_string(l->p[k], i, dst, size);
             return;
         }
-        i -= n;
+        i -= l->n[k];
     }
+}
+
+/* Labels listed in POINT:ANGLES, FORCES, ...: sorted once, searched per point. */
+typedef struct kind_label {
+    char name[GP_LAB_NAME_MAX];
+    gp_lab_point_kind kind;
+} kind_label;
+
+static int kind_cmp(const void *a, const void *b)
+{
+    return strcmp(((const kind_label *)a)->name, ((const kind_label *)b)->name);
 }
 
 static double length_factor(const char *u)
@@ -691,12 +718,6 @@ gp_status gp_lab_c3d_parse(const void *buf, size_t len,
     long n_analog = 0;
     if ((p = numeric(c, "ANALOG", "USED")) != NULL)
         n_analog = as_u16(p->values[0]);
-    if (n_analog > GP_LAB_MAX_ANALOG) {
-        st = gp_lab__fail(err, GP_ESIZE, 0, -1, -1, NULL, "ANALOG:USED",
-                          "%ld channels exceed the cap of %d", n_analog,
-                          GP_LAB_MAX_ANALOG);
-        goto fail;
-    }
     long per_frame = 0;
     if (n_analog > 0) {
         if (h_analog % n_analog != 0) {
@@ -716,6 +737,12 @@ gp_status gp_lab_c3d_parse(const void *buf, size_t len,
             n_analog = h_analog / h_per_frame;
         }
     }
+    if (n_analog > GP_LAB_MAX_ANALOG) {
+        st = gp_lab__fail(err, GP_ESIZE, 0, -1, -1, NULL, "ANALOG:USED",
+                          "%ld channels exceed the cap of %d", n_analog,
+                          GP_LAB_MAX_ANALOG);
+        goto fail;
+    }
     long data_block = h_start;
     if ((p = numeric(c, "POINT", "DATA_START")) != NULL)
         data_block = as_u16(p->values[0]);
@@ -734,6 +761,11 @@ gp_status gp_lab_c3d_parse(const void *buf, size_t len,
         st = gp_lab__fail(err, GP_ESIZE, 0, (long)avail, (long)len, NULL, NULL,
                           "truncated: data for %zu frames of %zu bytes from block %ld, the file holds %zu",
                           nf, frame_bytes, data_block, avail);
+        goto fail;
+    }
+    if (frame_bytes == 0 && nf > 65535) {
+        st = gp_lab__fail(err, GP_ESIZE, 0, -1, -1, NULL, "TRIAL:ACTUAL_END_FIELD",
+                          "%zu frames of no data (at most 65535)", nf);
         goto fail;
     }
     size_t n_as = nf * (size_t)per_frame;
@@ -781,28 +813,43 @@ gp_status gp_lab_c3d_parse(const void *buf, size_t len,
     } kinds[] = {{"ANGLES", GP_LAB_POINT_ANGLE},   {"FORCES", GP_LAB_POINT_FORCE},
                  {"MOMENTS", GP_LAB_POINT_MOMENT}, {"POWERS", GP_LAB_POINT_POWER},
                  {"SCALARS", GP_LAB_POINT_SCALAR}};
+    /* point kinds: at most GP_LAB_MAX_MARKERS labels per kind are looked at */
+    size_t nk = 0;
+    kind_label *kl = gp_lab__alloc(5 * GP_LAB_MAX_MARKERS, sizeof *kl);
+    if (kl == NULL) {
+        st = fail_oom(err, "POINT:LABELS");
+        goto fail;
+    }
+    for (size_t k = 0; k < sizeof kinds / sizeof kinds[0]; k++) {
+        const gp_lab_c3d_param *kp = gp_lab_c3d_find(c, "POINT", kinds[k].param);
+        size_t ns = param_nstrings(kp);
+        for (size_t j = 0; j < ns && j < GP_LAB_MAX_MARKERS; j++) {
+            param_string(kp, j, kl[nk].name, sizeof kl[nk].name);
+            kl[nk].kind = kinds[k].kind;
+            if (kl[nk].name[0] != '\0')
+                nk++;
+        }
+    }
+    qsort(kl, nk, sizeof *kl, kind_cmp);
+    labels pl;
+    labels_init(c, "POINT", "LABELS", &pl);
     for (size_t i = 0; i < (size_t)n_points; i++) {
         char nm[GP_LAB_NAME_MAX];
-        label(c, "POINT", "LABELS", i, nm, sizeof nm);
+        label(&pl, i, nm, sizeof nm);
         if (nm[0] == '\0')
             snprintf(nm, sizeof nm, "POINT%zu", i + 1);
         m->names[i] = gp_lab__strndup(nm, strlen(nm));
         if (m->names[i] == NULL) {
+            free(kl);
             st = fail_oom(err, "POINT:LABELS");
             goto fail;
         }
-        m->kind[i] = GP_LAB_POINT_MARKER;
-        for (size_t k = 0; k < sizeof kinds / sizeof kinds[0]; k++) {
-            const gp_lab_c3d_param *kp = gp_lab_c3d_find(c, "POINT", kinds[k].param);
-            size_t ns = param_nstrings(kp);
-            for (size_t j = 0; j < ns; j++) {
-                char kn[GP_LAB_NAME_MAX];
-                param_string(kp, j, kn, sizeof kn);
-                if (kn[0] != '\0' && strcmp(kn, nm) == 0)
-                    m->kind[i] = kinds[k].kind;
-            }
-        }
+        kind_label key;
+        memcpy(key.name, nm, sizeof key.name);
+        const kind_label *hit = nk > 0 ? bsearch(&key, kl, nk, sizeof *kl, kind_cmp) : NULL;
+        m->kind[i] = hit != NULL ? hit->kind : GP_LAB_POINT_MARKER;
     }
+    free(kl);
     double ascale = fabs(scale);
     for (size_t f = 0; f < nf; f++) {
         size_t fo = data_off + f * frame_bytes;
@@ -887,9 +934,11 @@ gp_status gp_lab_c3d_parse(const void *buf, size_t len,
         goto fail;
     }
     const gp_lab_c3d_param *up = gp_lab_c3d_find(c, "ANALOG", "UNITS");
+    labels al;
+    labels_init(c, "ANALOG", "LABELS", &al);
     for (size_t i = 0; i < na; i++) {
         char nm[GP_LAB_NAME_MAX];
-        label(c, "ANALOG", "LABELS", i, nm, sizeof nm);
+        label(&al, i, nm, sizeof nm);
         if (nm[0] == '\0')
             snprintf(nm, sizeof nm, "ANALOG%zu", i + 1);
         a->names[i] = gp_lab__strndup(nm, strlen(nm));

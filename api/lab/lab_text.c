@@ -252,7 +252,11 @@ static gp_status parse_names(gp_lab_table *t, const char *p, size_t n, char sep,
 static gp_status parse_rows(gp_lab_table *t, lines *L, char sep,
                             gp_lab_error *err)
 {
+    /* a row has one line and at least n_cols - 1 separators */
     size_t max_rows = lines_left(L);
+    size_t by_bytes = (L->len - L->pos) / (t->n_cols > 1 ? t->n_cols - 1 : 1) + 1;
+    if (max_rows > by_bytes)
+        max_rows = by_bytes;
     if (t->n_cols > 0 && max_rows > GP_LAB_MAX_VALUES / t->n_cols)
         max_rows = GP_LAB_MAX_VALUES / t->n_cols;
     t->data = gp_lab__alloc(max_rows * t->n_cols, sizeof *t->data);

@@ -658,6 +658,22 @@ static void test_real_reference_values(void **state)
             double tol = r->an_tol * fmax(1.0, fabs(want)); /* README: 6 digits */
             NEAR(a->raw[250 * a->per_frame * a->n_channels + k], want, tol);
         }
+        if (r->points == 171) {
+            /* pyCGM2 outputs: POINT:ANGLES etc. are kept as stored (deg) */
+            size_t kinds[6] = {0};
+            for (size_t p = 0; p < m->n_markers; p++)
+                kinds[m->kind[p]]++;
+            assert_int_equal(kinds[GP_LAB_POINT_MARKER], 108);
+            assert_int_equal(kinds[GP_LAB_POINT_ANGLE], 24);
+            assert_int_equal(kinds[GP_LAB_POINT_FORCE], 14);
+            assert_int_equal(kinds[GP_LAB_POINT_MOMENT], 13);
+            assert_int_equal(kinds[GP_LAB_POINT_POWER], 12);
+            long knee = gp_lab_markers_find(m, "LKneeAngles");
+            assert_true(knee >= 0);
+            assert_int_equal(m->kind[knee], GP_LAB_POINT_ANGLE);
+            double kx = m->xyz_m[(250 * m->n_markers + (size_t)knee) * 3];
+            assert_true(kx > 1 && kx < 90); /* degrees, not scaled to m */
+        }
         gp_lab_c3d_free(c);
     }
 }
