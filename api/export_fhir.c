@@ -132,14 +132,23 @@ static void put_str(gp_xbuf *b, const char *s)
     gp_xbuf_put(b, "\"");
 }
 
+/** splitmix64's finaliser: FNV-1a of strings that differ at the end is
+ *  correlated in its low bits; this spreads every input bit. */
+static uint64_t mix(uint64_t z)
+{
+    z = (z ^ (z >> 30)) * UINT64_C(0xbf58476d1ce4e5b9);
+    z = (z ^ (z >> 27)) * UINT64_C(0x94d049bb133111eb);
+    return z ^ (z >> 31);
+}
+
 /** A urn:uuid (RFC 9562 version 8, i.e. derived, not random) from seed and index. */
 static void make_uuid(const char *seed, int idx, char out[46])
 {
     char buf[GP_SEED_LEN + 16];
     snprintf(buf, sizeof buf, "%s#%d#a", seed, idx);
-    uint64_t hi = gp_api_hash(buf);
+    uint64_t hi = mix(gp_api_hash(buf));
     snprintf(buf, sizeof buf, "%s#%d#b", seed, idx);
-    uint64_t lo = gp_api_hash(buf);
+    uint64_t lo = mix(gp_api_hash(buf) ^ UINT64_C(0x9e3779b97f4a7c15));
     hi = (hi & ~UINT64_C(0xF000)) | UINT64_C(0x8000);               /* version 8 */
     lo = (lo & ~(UINT64_C(3) << 62)) | (UINT64_C(2) << 62);         /* variant 10 */
     snprintf(out, 46, "urn:uuid:%08x-%04x-%04x-%04x-%012llx", (unsigned)(hi >> 32),
@@ -189,8 +198,8 @@ void gp_export_render_fhir(gp_xbuf *b, const gp_api_request *req, const gp_expor
     if (gp_api_cache_key(req, GP_API_FORMAT_JSON, NULL, key, sizeof key) != GP_OK)
         key[0] = '\0';
     snprintf(seed, sizeof seed, "%s|%s|%s", key, issued, ex->patient_reference);
-    char uuid[N_SERIES + 2][46];
-    for (int i = 0; i < N_SERIES + 2; i++)
+    char uuid[N_SERIES + 3][46]; /* series, report, bundle, code system */
+    for (int i = 0; i < N_SERIES + 3; i++)
         make_uuid(seed, i, uuid[i]);
 
     gp_xbuf_put(b, "{\"resourceType\":\"Bundle\",\"identifier\":{\"system\":\"urn:ietf:rfc:3986\","
@@ -201,7 +210,9 @@ void gp_export_render_fhir(gp_xbuf *b, const gp_api_request *req, const gp_expor
     gp_xbuf_put(b, ",\"entry\":[");
 
     /* 1. the CodeSystem of the series and of the report */
-    gp_xbuf_put(b, "{\"fullUrl\":\"" GP_EXPORT_FHIR_CODESYSTEM "\",\"resource\":{"
+    gp_xbuf_put(b, "{\"fullUrl\":");
+    put_str(b, uuid[N_SERIES + 2]);
+    gp_xbuf_put(b, ",\"resource\":{"
                    "\"resourceType\":\"CodeSystem\",\"url\":\"" GP_EXPORT_FHIR_CODESYSTEM "\","
                    "\"version\":\"" GP_API_VERSION "\",\"name\":\"GaitpredictGaitSeries\","
                    "\"title\":\"gaitpredict predicted gait-cycle series\",\"status\":\"active\","

@@ -19,6 +19,7 @@
  * Moments are generalized forces as OpenSim's inverse dynamics writes them
  * (N*m, or N*m/kg with normalisation=body_mass; forces N or %BW).
  */
+#include <math.h>
 #include <stdio.h>
 
 #include "export_internal.h"
@@ -80,7 +81,8 @@ void gp_export_render_sto(gp_xbuf *b, const gp_api_request *req, const gp_zhao_r
                                  fy};
             for (int i = 0; i < 7; i++) {
                 gp_xbuf_put(b, "\t");
-                gp_xbuf_num(b, v[i] == 0.0 ? 0.0 : v[i], STO_DIGITS, 0);
+                /* round-off of exact zeros (a swing foot's force) prints as 0 */
+                gp_xbuf_num(b, fabs(v[i]) < 1e-6 ? 0.0 : v[i], STO_DIGITS, 0);
             }
         }
         gp_xbuf_put(b, "\n");

@@ -59,6 +59,7 @@ enum gp_route_id {
     GP_ROUTE_VERSION,
     GP_ROUTE_OPENAPI,
     GP_ROUTE_METRICS,
+    GP_ROUTE_WEB,       /**< the web page and its files (server/web.c) */
     GP_ROUTE_OTHER,
     GP_ROUTE_COUNT
 };
@@ -97,6 +98,7 @@ typedef struct gp_req {
     char *body;
     size_t body_len, body_cap;
     int too_large;
+    int out_format;      /**< gp_export_format asked for by format=, 0: by Accept */
 } gp_req;
 
 /* ---- logging (log.c) ---------------------------------------------------- */

@@ -14,6 +14,7 @@
 
 #include "gp_api.h"
 #include "gp_server.h"
+#include "gp_web.h"
 
 #define MAX_QUERY_FIELDS 32
 #define CACHE_CONTROL "public, max-age=86400"
@@ -27,14 +28,6 @@ static enum MHD_Result api_error(gp_req *r, struct MHD_Connection *conn, const g
     if (body == NULL)
         return MHD_NO;
     return gp_http_respond(r, conn, e->http_status, "application/json", body, len, NULL);
-}
-
-static gp_api_format wanted_format(struct MHD_Connection *conn)
-{
-    const char *acc = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, MHD_HTTP_HEADER_ACCEPT);
-    if (acc != NULL && strstr(acc, "text/csv") != NULL && strstr(acc, "application/json") == NULL)
-        return GP_API_FORMAT_CSV;
-    return GP_API_FORMAT_JSON;
 }
 
 static void hot_release(void *entry) { gp_hot_release(entry); }
@@ -52,7 +45,7 @@ static enum MHD_Result predict(gp_server *s, gp_req *r, struct MHD_Connection *c
     gp_api_error e;
     if (gp_api_validate(req, &e) != GP_OK)
         return api_error(r, conn, &e);
-    gp_api_format fmt = wanted_format(conn);
+    gp_api_format fmt = gp_web_wanted_format(r, conn);
     const char *ctype =
         fmt == GP_API_FORMAT_CSV ? "text/csv; charset=utf-8; header=present" : "application/json";
     char key[512], etag[GP_API_ETAG_LEN];
@@ -128,6 +121,10 @@ static enum MHD_Result h_predict_post(gp_server *s, gp_req *r, struct MHD_Connec
     if (MHD_get_connection_values(conn, MHD_GET_ARGUMENT_KIND, NULL, NULL) > 0)
         return gp_http_error(r, conn, 422, "unknown_field",
                              "POST takes its fields in the JSON body, not the query string");
+    int done = 0;
+    enum MHD_Result ret = gp_web_export_post(s, r, conn, &done);
+    if (done)
+        return ret;
     gp_api_request req;
     gp_api_error e;
     const char *body = r->body != NULL ? r->body : "";
@@ -164,6 +161,10 @@ static enum MHD_Result h_predict_get(gp_server *s, gp_req *r, struct MHD_Connect
     MHD_get_connection_values(conn, MHD_GET_ARGUMENT_KIND, collect_kv, &c);
     if (c.overflow)
         return gp_http_error(r, conn, 422, "too_many_fields", "too many query parameters");
+    int done = 0;
+    enum MHD_Result ret = gp_web_export_get(s, r, conn, c.kv, &c.n, &done);
+    if (done)
+        return ret;
     gp_api_request req;
     gp_api_error e;
     if (gp_api_parse_kv(c.kv, c.n, &req, &e) != GP_OK)
@@ -194,17 +195,19 @@ static enum MHD_Result h_health(gp_server *s, gp_req *r, struct MHD_Connection *
 static enum MHD_Result h_version(gp_server *s, gp_req *r, struct MHD_Connection *conn)
 {
     (void)s;
-    char variants[160];
+    char variants[160], inputs[1536];
     gp_api_variants(variants, sizeof variants, 1);
-    char *body = malloc(512);
+    if (gp_api_input_ranges_json(inputs, sizeof inputs) != GP_OK)
+        return gp_http_error(r, conn, 500, "internal", "input ranges do not fit");
+    char *body = malloc(2048);
     if (body == NULL)
         return MHD_NO;
-    int n = snprintf(body, 512,
+    int n = snprintf(body, 2048,
                      "{\"service\":\"gaitpredictd\",\"version\":\"%s\",\"api_version\":\"%s\","
                      "\"model\":{\"name\":\"%s\",\"version\":\"%s\","
-                     "\"variants\":%s}}\n",
+                     "\"variants\":%s},\"inputs\":%s}\n",
                      GP_SERVICE_VERSION, GP_API_VERSION, GP_ZHAO_MODEL_NAME,
-                     GP_ZHAO_MODEL_VERSION, variants);
+                     GP_ZHAO_MODEL_VERSION, variants, inputs);
     return gp_http_respond(r, conn, 200, "application/json", body, (size_t)n, NULL);
 }
 
@@ -245,5 +248,9 @@ const gp_route gp_routes[] = {
     {"GET", "/v1/version", GP_ROUTE_VERSION, 0, h_version},
     {"GET", "/v1/openapi.json", GP_ROUTE_OPENAPI, 0, h_openapi},
     {"GET", "/metrics", GP_ROUTE_METRICS, 0, h_metrics},
+    {"GET", "/", GP_ROUTE_WEB, 0, gp_web_asset_handler},
+    {"GET", "/web/app.js", GP_ROUTE_WEB, 0, gp_web_asset_handler},
+    {"GET", "/web/plot.js", GP_ROUTE_WEB, 0, gp_web_asset_handler},
+    {"GET", "/web/app.css", GP_ROUTE_WEB, 0, gp_web_asset_handler},
     {NULL, NULL, GP_ROUTE_OTHER, 0, NULL},
 };

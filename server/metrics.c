@@ -25,6 +25,7 @@ static const char *const ROUTE_LABELS[GP_ROUTE_COUNT] = {
     [GP_ROUTE_VERSION] = "/v1/version",
     [GP_ROUTE_OPENAPI] = "/v1/openapi.json",
     [GP_ROUTE_METRICS] = "/metrics",
+    [GP_ROUTE_WEB] = "/ (web page)",
     [GP_ROUTE_OTHER] = "other",
 };
 

@@ -6,6 +6,15 @@ LDLIBS_SERVER := -lmicrohttpd $(LDLIBS_DB) $(LDLIBS_API)
 
 $(SERVER_OBJ): ALL_CFLAGS += -Iserver
 
+# The web page (server/web/): its files embedded in the daemon at build time.
+WEB_ASSETS := $(sort $(wildcard server/web/*.html server/web/*.css server/web/*.js))
+$(BUILD)/gen/web_assets.c: server/web/embed.sh $(WEB_ASSETS)
+	@mkdir -p $(dir $@)
+	@sh server/web/embed.sh $(WEB_ASSETS) > $@.tmp && mv $@.tmp $@
+$(BUILD)/gen/web_assets.o: $(BUILD)/gen/web_assets.c
+	$(CC) $(ALL_CFLAGS) -Iserver -c $< -o $@
+SERVER_OBJ += $(BUILD)/gen/web_assets.o
+
 $(SERVER_BIN): $(SERVER_OBJ) $(API_LIB) $(DB_LIB) $(CORE_LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ -o $@ $(LDLIBS_SERVER)

@@ -1,0 +1,325 @@
+/*
+ * app.js: the clinician's form, validation, plots and exports.
+ *
+ * Ranges come from GET /v1/version ("inputs", computed by the daemon from
+ * the model's own limits); numbers are sent in the unit the user chose
+ * (the API's field names carry units: leg_length_cm, body_mass_lb, ...),
+ * so the server does every conversion. Plots use the API's series as they
+ * come; the absolute/normalised toggle asks the API again with
+ * normalisation=body_mass.
+ */
+(function () {
+  'use strict';
+
+  var FIELDS = [
+    { id: 'leg', unit: 'leg-unit', what: 'Leg length', example: '92' },
+    { id: 'mass', unit: 'mass-unit', what: 'Body mass', example: '72' },
+    { id: 'cad', unit: 'cad-unit', what: 'Cadence', example: '110' }
+  ];
+
+  var PLOTS = [
+    { id: 'hip-angle', title: 'Hip flexion angle', yLabel: 'Angle', base: 'hip_flexion', kind: 'angle' },
+    { id: 'knee-angle', title: 'Knee flexion angle', yLabel: 'Angle', base: 'knee_flexion', kind: 'angle' },
+    { id: 'hip-moment', title: 'Hip extensor moment', yLabel: 'Moment', base: 'hip_extensor_moment', kind: 'moment' },
+    { id: 'knee-moment', title: 'Knee extensor moment', yLabel: 'Moment', base: 'knee_extensor_moment', kind: 'moment' },
+    { id: 'ankle-moment', title: 'Ankle plantarflexor moment', yLabel: 'Moment', base: 'ankle_plantarflexor_moment', kind: 'moment' },
+    { id: 'grf-vertical', title: 'Vertical ground reaction force', yLabel: 'Force', base: 'grf_vertical', kind: 'force' },
+    { id: 'grf-anterior', title: 'Anterior\u2013posterior GRF', yLabel: 'Force', base: 'grf_anterior', kind: 'force' }
+  ];
+
+  var ranges = null;       /* /v1/version "inputs" */
+  var model = null;        /* /v1/version "model" */
+  var last = null;         /* {query, doc, shown: {leg, mass, cad}} of the plots on screen */
+  var plots = [];          /* GPPlot handles */
+  var cursorIndex = -1;
+
+  function $(id) { return document.getElementById(id); }
+
+  function suffix(kind, norm) {
+    if (kind === 'angle') return 'deg';
+    if (kind === 'moment') return norm === 'body_mass' ? 'Nm_per_kg' : 'Nm';
+    return norm === 'body_mass' ? 'percent_bw' : 'N';
+  }
+  function prettyUnit(u) { return String(u).replace(/\*/g, '\u00b7'); }
+  function short(v) { return String(Number(v.toPrecision(6))); }
+  function unitLabel(f) {
+    var s = $(f.unit);
+    return s.options[s.selectedIndex].text;
+  }
+  function norm() {
+    var r = document.querySelector('input[name="norm"]:checked');
+    return r ? r.value : 'none';
+  }
+
+  /* ---- validation, with the API's ranges ------------------------------ */
+
+  function parseNumber(s) {
+    s = String(s).trim().replace(',', '.');
+    if (!/^[+]?(\d+\.?\d*|\.\d+)$/.test(s)) return null;
+    return { text: s, value: Number(s) };
+  }
+
+  function setError(f, msg) {
+    var input = $(f.id), err = $(f.id + '-error');
+    err.textContent = msg || '';
+    if (msg) input.setAttribute('aria-invalid', 'true');
+    else input.removeAttribute('aria-invalid');
+  }
+
+  function showHint(f) {
+    var key = $(f.unit).value, r = ranges && ranges[key];
+    $(f.id + '-hint').textContent = r ? 'Accepted: ' + short(r.min) + '\u2013' + short(r.max) + ' ' + r.unit : '\u00a0';
+  }
+
+  /* null if fine, else the message (the same range the API applies) */
+  function check(f, quiet) {
+    var raw = $(f.id).value, key = $(f.unit).value, r = ranges && ranges[key];
+    if (String(raw).trim() === '') return quiet ? null : 'Enter the ' + f.what.toLowerCase() + '.';
+    var p = parseNumber(raw);
+    if (!p) return 'Enter a number, e.g. ' + f.example + '.';
+    if (r && (p.value < r.min || p.value > r.max))
+      return f.what + ' must be between ' + short(r.min) + ' and ' + short(r.max) + ' ' + r.unit + '.';
+    return null;
+  }
+
+  function validate(f, quiet) {
+    var msg = check(f, quiet);
+    setError(f, msg);
+    return !msg;
+  }
+
+  /* ---- the request ------------------------------------------------------ */
+
+  function query(normalisation) {
+    var q = [];
+    FIELDS.forEach(function (f) {
+      q.push(encodeURIComponent($(f.unit).value) + '=' + encodeURIComponent(parseNumber($(f.id).value).text));
+    });
+    q.push('normalisation=' + normalisation);
+    return q.join('&');
+  }
+
+  function status(msg) { $('status').textContent = msg || '\u00a0'; }
+
+  function fieldOfApi(name) {
+    if (!name) return null;
+    if (name.indexOf('leg_length') === 0) return FIELDS[0];
+    if (name.indexOf('body_mass') === 0) return FIELDS[1];
+    if (name.indexOf('cadence') === 0) return FIELDS[2];
+    return null;
+  }
+
+  function predict(normalisation, focusResults) {
+    var q = query(normalisation);
+    status('Predicting\u2026');
+    $('predict').disabled = true;
+    return fetch('/v1/predictions?' + q, { headers: { Accept: 'application/json' } })
+      .then(function (res) {
+        return res.json().then(function (doc) { return { ok: res.ok, doc: doc }; });
+      })
+      .then(function (r) {
+        if (!r.ok) {
+          var e = r.doc && r.doc.error ? r.doc.error : { message: 'The prediction failed.' };
+          var f = fieldOfApi(e.field);
+          if (f) { setError(f, e.message); $(f.id).focus(); }
+          status('Not predicted: ' + e.message);
+          return;
+        }
+        last = {
+          query: q, doc: r.doc,
+          shown: FIELDS.map(function (f) { return parseNumber($(f.id).value).text + ' ' + unitLabel(f); })
+        };
+        render();
+        status('Predicted: ' + PLOTS.length + ' plots, ' + r.doc.options.samples + ' samples each.');
+        setExports(true);
+        if (focusResults) $('results').focus({ preventScroll: true });
+      })
+      .catch(function () { status('The daemon did not answer; try again.'); })
+      .then(function () { $('predict').disabled = false; });
+  }
+
+  /* ---- plots ------------------------------------------------------------ */
+
+  function render() {
+    var doc = last.doc, s = doc.series, n = doc.options.normalisation;
+    var x = s.cycle_fraction.map(function (v) { return v * 100; });
+    var ev = doc.gait_cycle.events_fraction;
+    var shade = [[ev.left_heel_strike * 100, ev.right_toe_off * 100],
+                 [ev.right_heel_strike * 100, ev.left_toe_off * 100]];
+    var markers = [{ x: ev.right_toe_off * 100, label: 'R TO' }, { x: ev.left_toe_off * 100, label: 'L TO' }];
+    var host = $('plots');
+    host.textContent = '';
+    plots = PLOTS.map(function (p) {
+      var key = p.base + '_' + suffix(p.kind, n);
+      var unit = prettyUnit(doc.units[key]);
+      var fig = document.createElement('figure');
+      fig.className = 'fig';
+      fig.id = 'plot-' + p.id;
+      fig.tabIndex = 0;
+      fig.setAttribute('aria-label', p.title + ' [' + unit + ']. Arrow keys move the readout.');
+      var box = document.createElement('div');
+      box.className = 'box';
+      var out = document.createElement('output');
+      out.className = 'readout';
+      out.setAttribute('aria-live', 'polite');
+      out.textContent = '\u00a0';
+      fig.appendChild(box);
+      fig.appendChild(out);
+      host.appendChild(fig);
+      var series = [
+        { name: 'Left', cls: 'left', key: 'left.' + key, values: s.left[key] },
+        { name: 'Right', cls: 'right', key: 'right.' + key, values: s.right[key] }
+      ];
+      var h = GPPlot.create(box, {
+        id: p.id, title: p.title, yLabel: p.yLabel, unit: unit, x: x, series: series,
+        shade: shade, markers: markers, onCursor: setCursor
+      });
+      fig.addEventListener('keydown', function (e) {
+        var i = cursorIndex < 0 ? 0 : cursorIndex, step = e.shiftKey ? 10 : 1, nn = x.length;
+        if (e.key === 'ArrowRight') i = Math.min(nn - 1, i + step);
+        else if (e.key === 'ArrowLeft') i = Math.max(0, i - step);
+        else if (e.key === 'Home') i = 0;
+        else if (e.key === 'End') i = nn - 1;
+        else return;
+        e.preventDefault();
+        setCursor(i);
+      });
+      return { handle: h, out: out, series: series, unit: unit, x: x };
+    });
+    fillPrintHead();
+    if (cursorIndex >= x.length) cursorIndex = -1;
+    if (cursorIndex >= 0) setCursor(cursorIndex);
+  }
+
+  function num(v) { return (Math.abs(v) < 5e-4 ? 0 : v).toFixed(Math.abs(v) >= 100 ? 0 : 1).replace('-', '\u2212'); }
+
+  function setCursor(i) {
+    cursorIndex = i;
+    plots.forEach(function (p) {
+      p.handle.setCursor(i);
+      p.out.textContent = p.x[i].toFixed(0) + ' % cycle \u2014 L ' + num(p.series[0].values[i]) + ', R ' +
+        num(p.series[1].values[i]) + ' ' + p.unit;
+    });
+  }
+
+  function fillPrintHead() {
+    var d = last.doc, now = new Date();
+    function two(v) { return (v < 10 ? '0' : '') + v; }
+    $('ph-date').textContent = now.getFullYear() + '-' + two(now.getMonth() + 1) + '-' + two(now.getDate()) +
+      ' ' + two(now.getHours()) + ':' + two(now.getMinutes());
+    $('ph-model').textContent = d.model.name + ' ' + d.model.version + ' (' + d.model.variant + '), API ' + d.api_version;
+    $('ph-leg').textContent = last.shown[0] + ' (' + short(d.input.leg_length_m) + ' m)';
+    $('ph-mass').textContent = last.shown[1] + ' (' + short(d.input.body_mass_kg) + ' kg)';
+    $('ph-cad').textContent = last.shown[2] + ' (' + short(d.input.cadence_strides_per_s) + ' strides/s)';
+    $('ph-cycle').textContent = d.gait_cycle.cycle_period_s.toFixed(3) + ' s; double support ' +
+      Math.round(d.options.double_support_fraction * 100) + ' % each';
+  }
+
+  /* ---- exports ---------------------------------------------------------- */
+
+  function setExports(on) {
+    ['export-csv', 'export-sto', 'export-fhir', 'print'].forEach(function (id) { $(id).disabled = !on; });
+  }
+
+  function download(format) {
+    if (!last) return;
+    var q = last.query + '&format=' + format;
+    var pat = $('patient').value.trim();
+    $('patient-error').textContent = '';
+    $('patient').removeAttribute('aria-invalid');
+    if (format === 'fhir' && pat) q += '&patient_reference=' + encodeURIComponent(pat);
+    status('Preparing the ' + format.toUpperCase() + ' file\u2026');
+    fetch('/v1/predictions?' + q).then(function (res) {
+      if (!res.ok) {
+        return res.json().then(function (doc) {
+          var e = doc.error || { message: 'export failed' };
+          if (e.field === 'patient_reference') {
+            $('patient-error').textContent = e.message;
+            $('patient').setAttribute('aria-invalid', 'true');
+            $('patient').focus();
+          }
+          status('Not exported: ' + e.message);
+        });
+      }
+      var name = 'gaitpredict.' + format;
+      var cd = res.headers.get('Content-Disposition') || '';
+      var m = /filename="([^"]+)"/.exec(cd);
+      if (m) name = m[1];
+      return res.blob().then(function (blob) {
+        var url = URL.createObjectURL(blob);
+        var a = document.createElement('a');
+        a.href = url;
+        a.download = name;
+        document.body.appendChild(a);
+        a.click();
+        a.remove();
+        setTimeout(function () { URL.revokeObjectURL(url); }, 10000);
+        status('Saved ' + name + '.');
+      });
+    }).catch(function () { status('The daemon did not answer; try again.'); });
+  }
+
+  /* ---- start ------------------------------------------------------------ */
+
+  function start() {
+    FIELDS.forEach(function (f) {
+      var input = $(f.id);
+      input.addEventListener('blur', function () { validate(f, true); });
+      input.addEventListener('input', function () {
+        if (input.getAttribute('aria-invalid')) validate(f, true);
+      });
+      $(f.unit).addEventListener('change', function () { showHint(f); validate(f, true); });
+    });
+    $('predict-form').addEventListener('submit', function (e) {
+      e.preventDefault();
+      var bad = FIELDS.filter(function (f) { return !validate(f, false); });
+      if (bad.length) {
+        $(bad[0].id).focus();
+        status('Check the highlighted field' + (bad.length > 1 ? 's' : '') + '.');
+        return;
+      }
+      predict(norm(), true);
+    });
+    Array.prototype.forEach.call(document.querySelectorAll('input[name="norm"]'), function (r) {
+      r.addEventListener('change', function () {
+        if (last && FIELDS.every(function (f) { return !check(f, false); })) predict(norm(), false);
+      });
+    });
+    ['csv', 'sto', 'fhir'].forEach(function (fm) {
+      $('export-' + fm).addEventListener('click', function () { download(fm); });
+    });
+    $('print').addEventListener('click', function () { window.print(); });
+    window.addEventListener('beforeprint', function () { if (last) fillPrintHead(); });
+
+    /* empty frames of the plots, so nothing moves when results arrive */
+    var host = $('plots');
+    PLOTS.forEach(function (p) {
+      var fig = document.createElement('figure');
+      fig.className = 'fig empty';
+      var box = document.createElement('div');
+      box.className = 'box';
+      box.textContent = p.title;
+      var out = document.createElement('output');
+      out.className = 'readout';
+      out.textContent = '\u00a0';
+      fig.appendChild(box);
+      fig.appendChild(out);
+      host.appendChild(fig);
+    });
+
+    fetch('/v1/version').then(function (r) { return r.json(); }).then(function (v) {
+      ranges = v.inputs;
+      model = v.model;
+      $('model-line').textContent = 'Model ' + model.name + ' ' + model.version + ' \u00b7 service ' +
+        v.service + ' ' + v.version + ' \u00b7 API ' + v.api_version;
+      FIELDS.forEach(showHint);
+      document.body.setAttribute('data-ready', '1');
+    }).catch(function () {
+      $('model-line').textContent = 'The daemon did not answer: ranges are checked on Predict.';
+      document.body.setAttribute('data-ready', '1');
+    });
+  }
+
+  if (document.readyState === 'loading') document.addEventListener('DOMContentLoaded', start);
+  else start();
+})();
