@@ -40,8 +40,14 @@ $(BUILD)/fuzz/fuzz_lab_%: tests/fuzz/fuzz_lab_%.c $(LAB_SRC) api/lab/lab_interna
 	@mkdir -p $(dir $@)
 	$(FUZZ_CC) $(LAB_FUZZ_FLAGS) $(WARN) $(filter %.c,$^) -o $@ -lm
 
-.PHONY: fuzz-lab fuzz-lab-short lab-fuzz-corpus
-fuzz-lab-short: $(LAB_FUZZ_BIN)
+.PHONY: fuzz-lab fuzz-lab-short fuzz-lab-short-run lab-fuzz-corpus
+# without clang the short run is reported as skipped, not failed
+fuzz-lab-short:
+	@if command -v $(FUZZ_CC) >/dev/null 2>&1; then \
+	    $(MAKE) --no-print-directory fuzz-lab-short-run; \
+	else echo "[  SKIPPED ] fuzz-lab-short: $(FUZZ_CC) not found"; fi
+
+fuzz-lab-short-run: $(LAB_FUZZ_BIN)
 	@tests/lab/run_fuzz.sh $(FUZZ_SHORT_SECONDS) $(BUILD)/fuzz/short $(LAB_FUZZ_BIN)
 
 fuzz-lab: $(LAB_FUZZ_BIN)
