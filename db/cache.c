@@ -6,9 +6,18 @@
  * open. WAL lets readers run beside the one writer; the busy timeout makes
  * writers queue instead of failing at once. A hit refreshes last_used at
  * most once a second, so a hot key does not turn every read into a write.
+ *
+ * Write-behind (gp_db.h): puts go to a queue, hashed by key so gets see
+ * them; a writer thread with its own connection takes the whole queue as a
+ * batch and stores it in one transaction (inserts, then eviction). Rows
+ * leave the hash only once committed (or given up), so there is no moment
+ * at which a put row is in neither place. One writer also means the pool's
+ * connections never contend for SQLite's write lock (which the busy
+ * handler resolves by sleeping: 1, 2, 5 ... ms).
  */
 #include <pthread.h>
 #include <stdatomic.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -51,6 +60,19 @@ typedef struct conn {
     sqlite3_stmt *st[S_COUNT_];
 } conn;
 
+#define QBUCKETS 1024 /* pending-row hash buckets (a power of two) */
+
+/** A row queued for the writer. One allocation: struct, key, version, body. */
+typedef struct pending {
+    struct pending *next;  /**< queue order */
+    struct pending *hnext; /**< hash chain */
+    uint64_t hash;
+    const char *key, *model_version, *body;
+    size_t len, cost;
+    long long created_ms;
+    char data[];
+} pending;
+
 struct gp_db {
     conn *conns;
     conn **free_list; /**< stack of idle connections */
@@ -59,6 +81,19 @@ struct gp_db {
     pthread_cond_t idle;
     long long max_rows;
     atomic_llong rows;
+
+    /* write-behind; all under qlock */
+    size_t q_limit; /**< 0: no writer, puts write themselves */
+    conn writer;
+    pthread_t wthread;
+    int wthread_started, stopping;
+    pthread_mutex_t qlock;
+    pthread_cond_t qwork, qroom;
+    pending *qhead, *qtail; /**< not yet taken by the writer */
+    pending *hash[QBUCKETS]; /**< queued and being written */
+    size_t qbytes;
+    void (*on_error)(void *cls, const char *op, unsigned rows, const char *msg);
+    void *on_error_cls;
 };
 
 static void set_err(char *errbuf, size_t errlen, const char *what, sqlite3 *db, int rc)
@@ -199,6 +234,8 @@ static int conn_open(conn *c, const gp_db_config *cfg, int first, char *errbuf, 
     return 1;
 }
 
+static void *writer_main(void *arg);
+
 gp_db_status gp_db_open(const gp_db_config *cfg, gp_db **out, char *errbuf, size_t errlen)
 {
     if (cfg == NULL || cfg->path == NULL || out == NULL || cfg->connections == 0) {
@@ -221,6 +258,9 @@ gp_db_status gp_db_open(const gp_db_config *cfg, gp_db **out, char *errbuf, size
     }
     pthread_mutex_init(&db->lock, NULL);
     pthread_cond_init(&db->idle, NULL);
+    pthread_mutex_init(&db->qlock, NULL);
+    pthread_cond_init(&db->qwork, NULL);
+    pthread_cond_init(&db->qroom, NULL);
     db->max_rows = cfg->max_rows;
     for (unsigned i = 0; i < cfg->connections; i++) {
         if (!conn_open(&db->conns[i], cfg, i == 0, errbuf, errlen)) {
@@ -236,6 +276,21 @@ gp_db_status gp_db_open(const gp_db_config *cfg, gp_db **out, char *errbuf, size
         rows = sqlite3_column_int64(c->st[S_COUNT], 0);
     sqlite3_reset(c->st[S_COUNT]);
     atomic_store(&db->rows, rows);
+    if (cfg->write_queue_bytes > 0) {
+        db->on_error = cfg->on_error;
+        db->on_error_cls = cfg->on_error_cls;
+        if (!conn_open(&db->writer, cfg, 0, errbuf, errlen)) {
+            gp_db_close(db);
+            return GP_DB_ERROR;
+        }
+        db->q_limit = cfg->write_queue_bytes;
+        if (pthread_create(&db->wthread, NULL, writer_main, db) != 0) {
+            snprintf(errbuf, errlen, "cannot start the cache writer thread");
+            gp_db_close(db);
+            return GP_DB_ERROR;
+        }
+        db->wthread_started = 1;
+    }
     *out = db;
     return GP_DB_OK;
 }
@@ -244,8 +299,19 @@ void gp_db_close(gp_db *db)
 {
     if (db == NULL)
         return;
+    if (db->wthread_started) { /* the writer stores what is queued, then exits */
+        pthread_mutex_lock(&db->qlock);
+        db->stopping = 1;
+        pthread_cond_signal(&db->qwork);
+        pthread_mutex_unlock(&db->qlock);
+        pthread_join(db->wthread, NULL);
+    }
+    conn_close(&db->writer);
     for (unsigned i = 0; i < db->nconns; i++)
         conn_close(&db->conns[i]);
+    pthread_cond_destroy(&db->qroom);
+    pthread_cond_destroy(&db->qwork);
+    pthread_mutex_destroy(&db->qlock);
     pthread_cond_destroy(&db->idle);
     pthread_mutex_destroy(&db->lock);
     free(db->conns);
@@ -271,12 +337,187 @@ static void release(gp_db *db, conn *c)
     pthread_mutex_unlock(&db->lock);
 }
 
+/* ---- write-behind -------------------------------------------------------- */
+
+static uint64_t key_hash(const char *s)
+{
+    uint64_t h = 14695981039346656037ULL; /* FNV-1a */
+    for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
+        h ^= *p;
+        h *= 1099511628211ULL;
+    }
+    return h ^ (h >> 31);
+}
+
+/** The queued row of a key, or NULL; qlock held. */
+static pending *pending_find(gp_db *db, uint64_t h, const char *key)
+{
+    for (pending *p = db->hash[h & (QBUCKETS - 1)]; p != NULL; p = p->hnext)
+        if (p->hash == h && strcmp(p->key, key) == 0)
+            return p;
+    return NULL;
+}
+
+/** A get answered from the queue: *found says whether the key was queued. */
+static gp_db_status pending_get(gp_db *db, const char *key, char **body, size_t *len,
+                                int *found, char *errbuf, size_t errlen)
+{
+    uint64_t h = key_hash(key);
+    pthread_mutex_lock(&db->qlock);
+    pending *p = pending_find(db, h, key);
+    gp_db_status r = GP_DB_MISS;
+    if (p != NULL) {
+        *found = 1;
+        char *copy = malloc(p->len + 1);
+        if (copy == NULL) {
+            snprintf(errbuf, errlen, "out of memory reading a cached body");
+            r = GP_DB_ERROR;
+        } else {
+            memcpy(copy, p->body, p->len);
+            copy[p->len] = '\0';
+            *body = copy;
+            *len = p->len;
+            r = GP_DB_OK;
+        }
+    }
+    pthread_mutex_unlock(&db->qlock);
+    return r;
+}
+
+static gp_db_status enqueue(gp_db *db, const char *key, const char *model_version,
+                            const char *body, size_t len, char *errbuf, size_t errlen)
+{
+    size_t kl = strlen(key) + 1, ml = strlen(model_version) + 1;
+    pending *p = malloc(sizeof *p + kl + ml + len);
+    if (p == NULL) {
+        snprintf(errbuf, errlen, "out of memory queueing a cache row");
+        return GP_DB_ERROR;
+    }
+    memcpy(p->data, key, kl);
+    memcpy(p->data + kl, model_version, ml);
+    memcpy(p->data + kl + ml, body, len);
+    p->key = p->data;
+    p->model_version = p->data + kl;
+    p->body = p->data + kl + ml;
+    p->len = len;
+    p->cost = sizeof *p + kl + ml + len;
+    p->hash = key_hash(key);
+    p->created_ms = now_ms();
+    p->next = p->hnext = NULL;
+
+    pthread_mutex_lock(&db->qlock);
+    /* Full: wait for the writer (an empty queue takes any one row). */
+    while (db->qbytes > 0 && db->qbytes + p->cost > db->q_limit && !db->stopping)
+        pthread_cond_wait(&db->qroom, &db->qlock);
+    if (pending_find(db, p->hash, key) != NULL) { /* queued already: same bytes */
+        pthread_mutex_unlock(&db->qlock);
+        free(p);
+        return GP_DB_OK;
+    }
+    pending **b = &db->hash[p->hash & (QBUCKETS - 1)];
+    p->hnext = *b;
+    *b = p;
+    if (db->qtail != NULL)
+        db->qtail->next = p;
+    else
+        db->qhead = p;
+    db->qtail = p;
+    db->qbytes += p->cost;
+    pthread_cond_signal(&db->qwork);
+    pthread_mutex_unlock(&db->qlock);
+    return GP_DB_OK;
+}
+
+static int evict(gp_db *db, conn *c, char *errbuf, size_t errlen);
+
+/** Store a batch in one transaction; the number of rows lost (0 or all). */
+static unsigned write_batch(gp_db *db, pending *batch, char *errbuf, size_t errlen)
+{
+    conn *c = &db->writer;
+    unsigned n = 0;
+    for (pending *p = batch; p != NULL; p = p->next)
+        n++;
+    if (!exec_sql(c->db, "BEGIN IMMEDIATE", "cache write failed (lock)", errbuf, errlen))
+        return n;
+    long long added = 0;
+    int rc = SQLITE_DONE;
+    for (pending *p = batch; p != NULL && rc == SQLITE_DONE; p = p->next) {
+        sqlite3_stmt *st = c->st[S_PUT];
+        rc = sqlite3_bind_text(st, 1, p->key, -1, SQLITE_STATIC);
+        if (rc == SQLITE_OK)
+            rc = sqlite3_bind_text(st, 2, p->model_version, -1, SQLITE_STATIC);
+        if (rc == SQLITE_OK)
+            rc = sqlite3_bind_blob(st, 3, p->body, (int)p->len, SQLITE_STATIC);
+        if (rc == SQLITE_OK)
+            rc = sqlite3_bind_int64(st, 4, p->created_ms);
+        if (rc == SQLITE_OK)
+            rc = sqlite3_step(st);
+        if (rc == SQLITE_DONE)
+            added += sqlite3_changes(c->db);
+        else
+            set_err(errbuf, errlen, "cache write failed", c->db, rc);
+        sqlite3_reset(st);
+        sqlite3_clear_bindings(st);
+    }
+    long long before = atomic_fetch_add(&db->rows, added);
+    if (rc == SQLITE_DONE && (db->max_rows <= 0 || evict(db, c, errbuf, errlen)) &&
+        exec_sql(c->db, "COMMIT", "cache write failed (commit)", errbuf, errlen))
+        return 0;
+    exec_sql(c->db, "ROLLBACK", "rollback", NULL, 0);
+    atomic_store(&db->rows, before); /* approximate: another process may write too */
+    return n;
+}
+
+static void *writer_main(void *arg)
+{
+    gp_db *db = arg;
+    char err[256];
+    pthread_mutex_lock(&db->qlock);
+    for (;;) {
+        while (db->qhead == NULL && !db->stopping)
+            pthread_cond_wait(&db->qwork, &db->qlock);
+        if (db->qhead == NULL)
+            break; /* stopping, and everything is stored */
+        pending *batch = db->qhead;
+        db->qhead = db->qtail = NULL;
+        pthread_mutex_unlock(&db->qlock);
+
+        err[0] = '\0';
+        unsigned lost = write_batch(db, batch, err, sizeof err);
+        if (lost > 0 && db->on_error != NULL)
+            db->on_error(db->on_error_cls, "put", lost, err);
+
+        pthread_mutex_lock(&db->qlock);
+        while (batch != NULL) { /* committed (or given up): out of the hash */
+            pending *p = batch;
+            batch = p->next;
+            pending **pp = &db->hash[p->hash & (QBUCKETS - 1)];
+            while (*pp != p)
+                pp = &(*pp)->hnext;
+            *pp = p->hnext;
+            db->qbytes -= p->cost;
+            free(p);
+        }
+        pthread_cond_broadcast(&db->qroom);
+    }
+    pthread_mutex_unlock(&db->qlock);
+    return NULL;
+}
+
+/* ---- reads and synchronous writes ------------------------------------------- */
+
 gp_db_status gp_db_get(gp_db *db, const char *key, char **body, size_t *len, char *errbuf,
                        size_t errlen)
 {
     if (db == NULL || key == NULL || body == NULL || len == NULL) {
         snprintf(errbuf, errlen, "gp_db_get: bad arguments");
         return GP_DB_ERROR;
+    }
+    if (db->q_limit > 0) {
+        int found = 0;
+        gp_db_status r = pending_get(db, key, body, len, &found, errbuf, errlen);
+        if (found)
+            return r;
     }
     conn *c = acquire(db);
     sqlite3_stmt *st = c->st[S_GET];
@@ -377,6 +618,8 @@ gp_db_status gp_db_put(gp_db *db, const char *key, const char *model_version,
         snprintf(errbuf, errlen, "gp_db_put: bad arguments");
         return GP_DB_ERROR;
     }
+    if (db->q_limit > 0)
+        return enqueue(db, key, model_version, body, len, errbuf, errlen);
     conn *c = acquire(db);
     sqlite3_stmt *st = c->st[S_PUT];
     int rc = sqlite3_bind_text(st, 1, key, -1, SQLITE_STATIC);

@@ -12,6 +12,18 @@
  * Thread-safe: every call takes a connection from the pool for its
  * duration (blocking while all are busy) and returns it. No global state.
  * Error texts are written into caller-owned buffers.
+ *
+ * Write-behind (write_queue_bytes > 0): gp_db_put only queues a copy; one
+ * writer thread with its own connection stores queued rows in batches, one
+ * transaction per batch. Queued rows are visible to gp_db_get at once (a
+ * repeat request hits), gp_db_close stores everything queued before it
+ * returns, and a full queue makes gp_db_put wait for room (memory stays
+ * bounded, nothing is dropped). A crash can lose rows still queued, never
+ * corrupt the file: each batch is one SQLite transaction (WAL,
+ * synchronous=NORMAL: a committed batch survives a process crash; a power
+ * cut may roll back the last ones, the file stays consistent). A batch the
+ * writer cannot store (locked, full disk) is reported through on_error and
+ * dropped: it is only a cache.
  */
 #ifndef GP_DB_H
 #define GP_DB_H
@@ -34,6 +46,11 @@ typedef struct gp_db_config {
     unsigned connections;    /**< pool size, >= 1 (one per worker thread) */
     long long max_rows;      /**< evict least recently used beyond this; <= 0: no bound */
     int busy_timeout_ms;     /**< wait this long for a lock before failing */
+    size_t write_queue_bytes; /**< > 0: write-behind, queue bounded by this; 0: puts write */
+    /** Write-behind failures: called from the writer thread with the rows
+     *  lost and why (op is "put"). May be NULL. */
+    void (*on_error)(void *cls, const char *op, unsigned rows, const char *msg);
+    void *on_error_cls;
 } gp_db_config;
 
 /**
@@ -57,7 +74,8 @@ gp_db_status gp_db_get(gp_db *db, const char *key, char **body, size_t *len, cha
 
 /**
  * Store a body under a key (an existing row is kept: results are
- * deterministic), then evict beyond max_rows. The body is copied.
+ * deterministic), then evict beyond max_rows. The body is copied. With
+ * write-behind it is queued (see above) and GP_DB_OK means queued.
  */
 gp_db_status gp_db_put(gp_db *db, const char *key, const char *model_version,
                        const char *body, size_t len, char *errbuf, size_t errlen);

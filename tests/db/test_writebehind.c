@@ -1,0 +1,240 @@
+/**
+ * @file test_writebehind.c
+ * @brief The cache's write-behind mode: a queued row is a hit at once,
+ *        close stores everything queued (the rows survive a reopen), a
+ *        full queue waits instead of dropping, concurrent writers of the
+ *        same and of distinct keys, the row bound still evicts, and a batch
+ *        the writer cannot store (database locked) is reported through
+ *        on_error while the file stays intact.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <sqlite3.h>
+
+#include "gp_db.h"
+
+typedef struct fixture {
+    char dir[64];
+    char path[128];
+} fixture;
+
+static int setup(void **state)
+{
+    fixture *f = calloc(1, sizeof *f);
+    assert_non_null(f);
+    snprintf(f->dir, sizeof f->dir, "/tmp/gp_wb_test.XXXXXX");
+    assert_non_null(mkdtemp(f->dir));
+    snprintf(f->path, sizeof f->path, "%s/cache.sqlite", f->dir);
+    *state = f;
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    fixture *f = *state;
+    char cmd[256];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", f->dir);
+    if (system(cmd) != 0)
+        return -1;
+    free(f);
+    return 0;
+}
+
+typedef struct errors {
+    atomic_uint calls, rows;
+    char last[256];
+} errors;
+
+static void on_error(void *cls, const char *op, unsigned rows, const char *msg)
+{
+    errors *e = cls;
+    assert_string_equal(op, "put");
+    atomic_fetch_add(&e->calls, 1);
+    atomic_fetch_add(&e->rows, rows);
+    snprintf(e->last, sizeof e->last, "%s", msg);
+}
+
+static gp_db *open_wb(const char *path, long long max_rows, size_t queue, int busy_ms,
+                      errors *e)
+{
+    gp_db_config cfg = {.path = path, .connections = 2, .max_rows = max_rows,
+                        .busy_timeout_ms = busy_ms, .write_queue_bytes = queue,
+                        .on_error = on_error, .on_error_cls = e};
+    gp_db *db = NULL;
+    char err[256] = "";
+    gp_db_status st = gp_db_open(&cfg, &db, err, sizeof err);
+    if (st != GP_DB_OK)
+        fprintf(stderr, "open: %s\n", err);
+    assert_int_equal(st, GP_DB_OK);
+    return db;
+}
+
+static void put(gp_db *db, const char *key, const char *body)
+{
+    char err[256];
+    assert_int_equal(gp_db_put(db, key, "1.0.0", body, strlen(body), err, sizeof err), GP_DB_OK);
+}
+
+static int has(gp_db *db, const char *key, const char *want)
+{
+    char *body = NULL;
+    size_t len = 0;
+    char err[256];
+    gp_db_status st = gp_db_get(db, key, &body, &len, err, sizeof err);
+    assert_int_not_equal(st, GP_DB_ERROR);
+    int ok = st == GP_DB_OK && (want == NULL || (len == strlen(want) && strcmp(body, want) == 0));
+    free(body);
+    return ok;
+}
+
+/** Rows in the file as another connection sees them. */
+static long long file_rows(const char *path)
+{
+    sqlite3 *d;
+    assert_int_equal(sqlite3_open(path, &d), SQLITE_OK);
+    sqlite3_stmt *st;
+    assert_int_equal(sqlite3_prepare_v2(d, "SELECT count(*) FROM cache", -1, &st, NULL),
+                     SQLITE_OK);
+    assert_int_equal(sqlite3_step(st), SQLITE_ROW);
+    long long n = sqlite3_column_int64(st, 0);
+    sqlite3_finalize(st);
+    sqlite3_close(d);
+    return n;
+}
+
+static void test_queued_is_a_hit_and_close_stores(void **state)
+{
+    fixture *f = *state;
+    errors e = {0};
+    gp_db *db = open_wb(f->path, 0, 1 << 20, 2000, &e);
+    for (int i = 0; i < 200; i++) {
+        char k[32], b[64];
+        snprintf(k, sizeof k, "k%d", i);
+        snprintf(b, sizeof b, "{\"i\":%d}", i);
+        put(db, k, b);
+        assert_true(has(db, k, b)); /* at once, stored or not */
+    }
+    put(db, "k7", "{\"i\":7}"); /* a repeat keeps one row */
+    gp_db_close(db);
+    assert_int_equal(file_rows(f->path), 200);
+    db = open_wb(f->path, 0, 1 << 20, 2000, &e);
+    assert_int_equal(gp_db_rows(db), 200);
+    assert_true(has(db, "k199", "{\"i\":199}"));
+    gp_db_close(db);
+    assert_int_equal(atomic_load(&e.calls), 0);
+}
+
+typedef struct worker {
+    gp_db *db;
+    int id;
+} worker;
+
+static void *writer(void *arg)
+{
+    worker *w = arg;
+    char body[3000];
+    memset(body, 'x', sizeof body - 1);
+    body[sizeof body - 1] = '\0';
+    for (int i = 0; i < 300; i++) {
+        char k[32];
+        snprintf(k, sizeof k, "t%d-%d", w->id, i);
+        put(w->db, k, body);
+        put(w->db, "shared", "same bytes from every thread");
+    }
+    return NULL;
+}
+
+static void test_threads_small_queue(void **state)
+{
+    fixture *f = *state;
+    errors e = {0};
+    /* a queue of ~3 rows: producers wait for the writer, nothing dropped */
+    gp_db *db = open_wb(f->path, 0, 10000, 5000, &e);
+    pthread_t t[4];
+    worker w[4];
+    for (int i = 0; i < 4; i++) {
+        w[i] = (worker){db, i};
+        assert_int_equal(pthread_create(&t[i], NULL, writer, &w[i]), 0);
+    }
+    for (int i = 0; i < 4; i++)
+        pthread_join(t[i], NULL);
+    gp_db_close(db);
+    assert_int_equal(file_rows(f->path), 4 * 300 + 1);
+    assert_int_equal(atomic_load(&e.calls), 0);
+}
+
+static void test_bound_evicts(void **state)
+{
+    fixture *f = *state;
+    errors e = {0};
+    gp_db *db = open_wb(f->path, 50, 1 << 20, 2000, &e);
+    for (int i = 0; i < 500; i++) {
+        char k[32];
+        snprintf(k, sizeof k, "e%d", i);
+        put(db, k, "b");
+    }
+    gp_db_close(db);
+    assert_true(file_rows(f->path) <= 50);
+    assert_true(file_rows(f->path) > 0);
+}
+
+static void test_locked_reports_and_stays_intact(void **state)
+{
+    fixture *f = *state;
+    errors e = {0};
+    gp_db *db = open_wb(f->path, 0, 1 << 20, 200, &e);
+    put(db, "before", "1");
+    /* wait until it is stored */
+    for (int i = 0; i < 500 && file_rows(f->path) < 1; i++)
+        nanosleep(&(struct timespec){0, 2000000}, NULL);
+    assert_int_equal(file_rows(f->path), 1);
+
+    sqlite3 *locker;
+    assert_int_equal(sqlite3_open(f->path, &locker), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(locker, "BEGIN IMMEDIATE", NULL, NULL, NULL), SQLITE_OK);
+    put(db, "during", "2");
+    assert_true(has(db, "during", "2")); /* queued: still served */
+    for (int i = 0; i < 1000 && atomic_load(&e.calls) == 0; i++)
+        nanosleep(&(struct timespec){0, 2000000}, NULL);
+    assert_int_equal(atomic_load(&e.calls), 1);
+    assert_int_equal(atomic_load(&e.rows), 1);
+    assert_non_null(strstr(e.last, "lock"));
+    assert_int_equal(sqlite3_exec(locker, "ROLLBACK", NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(locker);
+
+    assert_false(has(db, "during", NULL)); /* given up: a miss, not an error */
+    put(db, "after", "3");
+    gp_db_close(db);
+    assert_int_equal(file_rows(f->path), 2);
+    sqlite3 *chk;
+    assert_int_equal(sqlite3_open(f->path, &chk), SQLITE_OK);
+    sqlite3_stmt *st;
+    assert_int_equal(sqlite3_prepare_v2(chk, "PRAGMA integrity_check", -1, &st, NULL), SQLITE_OK);
+    assert_int_equal(sqlite3_step(st), SQLITE_ROW);
+    assert_string_equal((const char *)sqlite3_column_text(st, 0), "ok");
+    sqlite3_finalize(st);
+    sqlite3_close(chk);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_queued_is_a_hit_and_close_stores, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_threads_small_queue, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_bound_evicts, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_locked_reports_and_stays_intact, setup, teardown),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
