@@ -52,6 +52,32 @@ static const struct opt {
      "close connections idle this long"},
     {"log-level", "GAITPREDICT_LOG_LEVEL", O_LEVEL, offsetof(gp_server_config, log_level), 0,
      0, "info", "error | warn | info (one access line per request) | debug"},
+    /* security: server/security.c, docs/security.md */
+    {"records-db", "GAITPREDICT_RECORDS_DB", O_STRING, offsetof(gp_server_config, records_db),
+     0, 0, "gaitpredict-records.sqlite beside --db",
+     "API keys, patient records and the audit log (never replaced)"},
+    {"anonymous", "GAITPREDICT_ANONYMOUS", O_STRING, offsetof(gp_server_config, anonymous), 0,
+     0, "loopback", "loopback: predictions without a key when bound to loopback | off"},
+    {"tls-cert", "GAITPREDICT_TLS_CERT", O_STRING, offsetof(gp_server_config, tls_cert), 0, 0,
+     "none", "PEM certificate (chain) file: serve HTTPS"},
+    {"tls-key", "GAITPREDICT_TLS_KEY", O_STRING, offsetof(gp_server_config, tls_key), 0, 0,
+     "none", "PEM private key file for --tls-cert"},
+    {"rate-limit-per-s", "GAITPREDICT_RATE_LIMIT_PER_S", O_INT,
+     offsetof(gp_server_config, rate_limit_per_s), -1, 1000000, "-1",
+     "requests per second per client (key, else address), 429 beyond; "
+     "-1: off on loopback, 50 elsewhere; 0: off"},
+    {"rate-limit-burst", "GAITPREDICT_RATE_LIMIT_BURST", O_INT,
+     offsetof(gp_server_config, rate_limit_burst), 0, 1000000, "0",
+     "token-bucket size; 0: twice the rate"},
+    {"max-connections-per-ip", "GAITPREDICT_MAX_CONNECTIONS_PER_IP", O_INT,
+     offsetof(gp_server_config, max_conn_per_ip), -1, 100000, "-1",
+     "simultaneous connections from one address; -1: off on loopback, 64 elsewhere; 0: off"},
+    {"max-header-bytes", "GAITPREDICT_MAX_HEADER_BYTES", O_SIZE,
+     offsetof(gp_server_config, max_header_bytes), 4096, 1024 * 1024, "65536",
+     "request line + headers per connection; larger gets 431"},
+    {"check-at-start", "GAITPREDICT_CHECK_AT_START", O_INT,
+     offsetof(gp_server_config, check_at_start), 0, 1, "1",
+     "1: PRAGMA quick_check both databases at start (a bad cache is moved aside)"},
 };
 #define NOPTS (sizeof OPTS / sizeof OPTS[0])
 
@@ -59,6 +85,8 @@ static void usage(FILE *f)
 {
     fprintf(f,
             "usage: gaitpredictd [options]\n"
+            "       gaitpredictd keys create --role predict|records|admin [--label TEXT]\n"
+            "       gaitpredictd keys list | keys revoke KEY_ID   (API keys; docs/security.md)\n"
             "\n"
             "The gaitpredict HTTP/JSON daemon (API %s, model %s %s). Every option\n"
             "can also be set by its environment variable; a flag wins over the\n"
@@ -142,6 +170,11 @@ enum gp_config_result gp_config_parse(int argc, char **argv, gp_server_config *c
         .connection_timeout_s = 30,
         .log_level = GP_LOG_INFO,
         .key_model_version = GP_ZHAO_MODEL_VERSION,
+        .anonymous = "loopback",
+        .rate_limit_per_s = -1,
+        .max_conn_per_ip = -1,
+        .max_header_bytes = 64 * 1024,
+        .check_at_start = 1,
     };
     for (size_t i = 0; i < NOPTS; i++) {
         const char *v = getenv(OPTS[i].env);

@@ -37,6 +37,15 @@ typedef struct gp_server_config {
     /** Test-only (GAITPREDICT_TEST_MODEL_VERSION): the model version used
      *  in cache keys, to prove a version change misses. */
     const char *key_model_version;
+    /* security (server/security.c, docs/security.md) */
+    const char *records_db;      /**< NULL: gaitpredict-records.sqlite beside db_path */
+    const char *anonymous;       /**< "loopback" | "off": anonymous predict on loopback */
+    const char *tls_cert, *tls_key; /**< PEM files; both or neither */
+    int rate_limit_per_s;        /**< per client; -1 auto (off on loopback, 50 elsewhere) */
+    int rate_limit_burst;        /**< bucket size; 0: twice the rate */
+    int max_conn_per_ip;         /**< -1 auto (off on loopback, 64 elsewhere); 0 off */
+    size_t max_header_bytes;     /**< request line + headers (MHD memory pool) */
+    int check_at_start;          /**< quick_check both databases at start */
 } gp_server_config;
 
 /** Outcome of parsing argv and the environment. */
@@ -56,6 +65,8 @@ enum gp_config_result gp_config_parse(int argc, char **argv, gp_server_config *c
 enum gp_route_id {
     GP_ROUTE_PREDICTIONS = 0,
     GP_ROUTE_HEALTH,
+    GP_ROUTE_RECORDS,   /**< /v1/records (server/records_http.c) */
+    GP_ROUTE_AUDIT,     /**< /v1/audit */
     GP_ROUTE_VERSION,
     GP_ROUTE_OPENAPI,
     GP_ROUTE_METRICS,
@@ -64,7 +75,7 @@ enum gp_route_id {
     GP_ROUTE_COUNT
 };
 
-#define GP_METRIC_STATUSES 14 /* see metrics.c STATUSES */
+#define GP_METRIC_STATUSES 19 /* see metrics.c STATUSES */
 #define GP_METRIC_BUCKETS 13
 
 typedef struct gp_metrics {
@@ -84,6 +95,7 @@ typedef struct gp_server {
     gp_metrics metrics;
     atomic_int inflight; /**< requests between first callback and completion */
     struct timespec started;
+    struct gp_security *sec; /**< keys, records, limits, TLS (gp_security.h) */
 } gp_server;
 
 /** State of one request, from the URI callback to the completed callback. */
@@ -95,6 +107,8 @@ typedef struct gp_req {
     int dispatched;      /**< the access handler has seen the headers */
     int status;          /**< HTTP status queued, 0 if none */
     const char *cache;   /**< "hit", "miss", "error", "-" */
+    char who[20];        /**< API key id, "anonymous" or "-" (access log) */
+    int role;            /**< enum gp_role granted to this request */
     char *body;
     size_t body_len, body_cap;
     int too_large;

@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "gp_api.h"
+#include "gp_security.h"
 #include "gp_server.h"
 #include "gp_web.h"
 
@@ -183,10 +184,12 @@ static enum MHD_Result h_health(gp_server *s, gp_req *r, struct MHD_Connection *
         return MHD_NO;
     struct timespec now;
     clock_gettime(CLOCK_MONOTONIC, &now);
+    const char *records = gp_security_records_health(s);
     int n = snprintf(body, 256,
-                     "{\"status\":\"%s\",\"database\":\"%s\",\"cache_rows\":%lld,"
-                     "\"uptime_s\":%lld}\n",
-                     ok ? "ok" : "degraded", ok ? "ok" : "unavailable", gp_db_rows(s->db),
+                     "{\"status\":\"%s\",\"database\":\"%s\",\"records\":\"%s\","
+                     "\"cache_rows\":%lld,\"uptime_s\":%lld}\n",
+                     ok && strcmp(records, "ok") == 0 ? "ok" : "degraded",
+                     ok ? "ok" : "unavailable", records, gp_db_rows(s->db),
                      (long long)(now.tv_sec - s->started.tv_sec));
     const char *const hdr[] = {MHD_HTTP_HEADER_CACHE_CONTROL, "no-store", NULL};
     return gp_http_respond(r, conn, 200, "application/json", body, (size_t)n, hdr);
@@ -245,6 +248,10 @@ const gp_route gp_routes[] = {
     {"POST", "/v1/predictions", GP_ROUTE_PREDICTIONS, 1, h_predict_post},
     {"GET", "/v1/predictions", GP_ROUTE_PREDICTIONS, 0, h_predict_get},
     {"GET", "/v1/health", GP_ROUTE_HEALTH, 0, h_health},
+    {"POST", "/v1/records", GP_ROUTE_RECORDS, 1, gp_h_records_post},
+    {"GET", "/v1/records", GP_ROUTE_RECORDS, 0, gp_h_records_get},
+    {"DELETE", "/v1/records", GP_ROUTE_RECORDS, 0, gp_h_records_delete},
+    {"GET", "/v1/audit", GP_ROUTE_AUDIT, 0, gp_h_audit_get},
     {"GET", "/v1/version", GP_ROUTE_VERSION, 0, h_version},
     {"GET", "/v1/openapi.json", GP_ROUTE_OPENAPI, 0, h_openapi},
     {"GET", "/metrics", GP_ROUTE_METRICS, 0, h_metrics},

@@ -15,6 +15,7 @@
 #include <strings.h>
 
 #include "gp_api.h"
+#include "gp_security.h"
 #include "gp_server.h"
 
 static double seconds_since(const struct timespec *t0)
@@ -43,6 +44,7 @@ static gp_req *req_new(const char *uri)
     snprintf(r->method, sizeof r->method, "-");
     r->route = GP_ROUTE_OTHER;
     r->cache = "-";
+    snprintf(r->who, sizeof r->who, "-");
     return r;
 }
 
@@ -81,12 +83,12 @@ void gp_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
     /* Method, path (no query string), status, time, cache: never bodies. */
     if (r->status != 0)
         gp_log(s, GP_LOG_INFO,
-               "event=access method=%s path=%s status=%d duration_ms=%.3f cache=%s", r->method,
-               r->path, r->status, secs * 1e3, r->cache);
+               "event=access method=%s path=%s status=%d duration_ms=%.3f cache=%s key=%s",
+               r->method, r->path, r->status, secs * 1e3, r->cache, r->who);
     else
         gp_log(s, GP_LOG_INFO,
-               "event=access method=%s path=%s status=- duration_ms=%.3f cache=- outcome=%s",
-               r->method, r->path, secs * 1e3, termination_name(toe));
+               "event=access method=%s path=%s status=- duration_ms=%.3f cache=- outcome=%s key=%s",
+               r->method, r->path, secs * 1e3, termination_name(toe), r->who);
     free(r->body);
     free(r);
     *req_cls = NULL;
@@ -218,6 +220,9 @@ static enum MHD_Result dispatch_headers(gp_server *s, gp_req *r, struct MHD_Conn
         return respond_error_h(r, conn, 405, "method_not_allowed", msg, hdr);
     }
     *route_out = found;
+    enum MHD_Result aret;
+    if (!gp_auth_check(s, r, conn, found, &aret)) /* 401, 403, 429: server/auth.c */
+        return aret;
     if (!found->has_body)
         return MHD_YES;
 

@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "gp_api.h"
+#include "gp_security.h"
 #include "gp_server.h"
 
 #define SHUTDOWN_GRACE_S 10
@@ -86,6 +87,8 @@ static int open_listener(const gp_server_config *cfg, unsigned *port_out)
 
 int main(int argc, char **argv)
 {
+    if (argc > 1 && strcmp(argv[1], "keys") == 0)
+        return gp_keys_main(argc - 1, argv + 1); /* API keys: server/keys_cmd.c */
     gp_server_config cfg;
     switch (gp_config_parse(argc, argv, &cfg)) {
     case GP_CONFIG_EXIT_OK: return 0;
@@ -105,6 +108,8 @@ int main(int argc, char **argv)
     srv.cfg = &cfg;
     clock_gettime(CLOCK_MONOTONIC, &srv.started);
 
+    if (gp_security_check_cache(&srv) != 0) /* a corrupted cache is moved aside */
+        return 1;
     char err[512] = "";
     gp_db_config dbc = {.path = cfg.db_path, .connections = cfg.threads,
                         .max_rows = cfg.cache_max_rows, .busy_timeout_ms = cfg.busy_timeout_ms,
@@ -126,11 +131,20 @@ int main(int argc, char **argv)
         gp_db_close(srv.db);
         return 1;
     }
+    /* Records database, keys vs bind, TLS, limits (server/security.c). */
+    int sec_rc = gp_security_init(&srv);
+    if (sec_rc != 0) {
+        close(lfd);
+        gp_security_fini(&srv);
+        gp_db_close(srv.db);
+        return sec_rc;
+    }
 
     unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_EPOLL | MHD_USE_ITC |
                      MHD_USE_ERROR_LOG;
     if (strchr(cfg.bind, ':') != NULL)
         flags |= MHD_USE_IPv6;
+    flags |= gp_security_mhd_flags(&srv);
     unsigned per_thread = cfg.max_connections / cfg.threads;
     struct MHD_Daemon *d = MHD_start_daemon(
         flags, 0, NULL, NULL, gp_http_access, &srv,
@@ -139,7 +153,8 @@ int main(int argc, char **argv)
         MHD_OPTION_THREAD_POOL_SIZE, cfg.threads,
         MHD_OPTION_CONNECTION_LIMIT, (per_thread ? per_thread : 1) * cfg.threads,
         MHD_OPTION_CONNECTION_TIMEOUT, cfg.connection_timeout_s,
-        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)(64 * 1024),
+        MHD_OPTION_CONNECTION_MEMORY_LIMIT, cfg.max_header_bytes,
+        MHD_OPTION_ARRAY, gp_security_mhd_options(&srv), /* TLS, per-IP limit */
         MHD_OPTION_URI_LOG_CALLBACK, gp_http_uri_log, &srv,
         MHD_OPTION_NOTIFY_COMPLETED, gp_http_completed, &srv,
         MHD_OPTION_END);
@@ -174,6 +189,7 @@ int main(int argc, char **argv)
     MHD_stop_daemon(d);
     gp_hot_free(srv.hot);
     gp_db_close(srv.db);
+    gp_security_fini(&srv);
     gp_log(&srv, GP_LOG_INFO, "event=stopped");
     return 0;
 }

@@ -2,7 +2,7 @@
 SERVER_SRC := $(sort $(wildcard server/*.c))
 SERVER_OBJ := $(SERVER_SRC:%.c=$(BUILD)/%.o)
 SERVER_BIN := $(BUILD)/bin/gaitpredictd
-LDLIBS_SERVER := -lmicrohttpd $(LDLIBS_DB) $(LDLIBS_API)
+LDLIBS_SERVER := -lmicrohttpd -lsodium $(LDLIBS_DB) $(LDLIBS_API)
 
 $(SERVER_OBJ): ALL_CFLAGS += -Iserver
 
@@ -40,3 +40,6 @@ daemon-valgrind: $(SERVER_BIN) $(CLI_BIN)
 
 TEST_TARGETS += daemon-test
 SAN_TEST_TARGETS += daemon-test
+
+# Security tests, fuzzing and the soak test (docs/security.md).
+-include tests/security/module.mk

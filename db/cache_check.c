@@ -1,0 +1,98 @@
+/**
+ * @file cache_check.c
+ * @brief The cache file's start-up check (gp_cache_check_file in
+ *        gp_records.h): a corrupted cache is moved aside so that gp_db_open
+ *        rebuilds it; anything that is not clearly a damaged cache of ours
+ *        is left alone.
+ *
+ * Kept apart from cache.c: it runs once, before the pool is opened.
+ */
+#include <errno.h>
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <sqlite3.h>
+
+#include "gp_records.h"
+
+/** 1: SQLite header; 0: something else; -1: absent or empty. */
+static int header_kind(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (f == NULL)
+        return -1;
+    char h[16];
+    size_t n = fread(h, 1, sizeof h, f);
+    fclose(f);
+    if (n == 0)
+        return -1;
+    return n == sizeof h && memcmp(h, "SQLite format 3", 16) == 0;
+}
+
+/** 1 ok, 0 damaged; *app its application_id when readable. */
+static int quick_check(const char *path, long long *app)
+{
+    sqlite3 *db = NULL;
+    *app = 0;
+    /* read-write so a hot WAL left by a crash is recovered, not misread */
+    int rc = sqlite3_open_v2(path, &db, SQLITE_OPEN_READWRITE, NULL);
+    int ok = 0;
+    if (rc == SQLITE_OK) {
+        sqlite3_busy_timeout(db, 2000);
+        sqlite3_stmt *st = NULL;
+        if (sqlite3_prepare_v2(db, "PRAGMA application_id", -1, &st, NULL) == SQLITE_OK &&
+            sqlite3_step(st) == SQLITE_ROW)
+            *app = sqlite3_column_int64(st, 0);
+        sqlite3_finalize(st);
+        st = NULL;
+        if (sqlite3_prepare_v2(db, "PRAGMA quick_check", -1, &st, NULL) == SQLITE_OK &&
+            sqlite3_step(st) == SQLITE_ROW && sqlite3_column_text(st, 0) != NULL)
+            ok = strcmp((const char *)sqlite3_column_text(st, 0), "ok") == 0;
+        else if ((sqlite3_errcode(db) & 0xff) == SQLITE_BUSY)
+            ok = 1; /* another process holds it: not ours to judge now */
+        sqlite3_finalize(st);
+    }
+    sqlite3_close(db);
+    return ok;
+}
+
+gp_cache_check gp_cache_check_file(const char *path, char *moved_to, size_t moved_len,
+                                   char *errbuf, size_t errlen)
+{
+    if (moved_to != NULL && moved_len > 0)
+        moved_to[0] = '\0';
+    int h = header_kind(path);
+    if (h < 0)
+        return GP_CACHE_ABSENT;
+    if (h == 0)
+        return GP_CACHE_NOT_SQLITE;
+    long long app = 0;
+    int ok = quick_check(path, &app);
+    if (app == GP_REC_APPLICATION_ID) {
+        snprintf(errbuf, errlen,
+                 "%s is the records database, not a cache: give --db a file of its own", path);
+        return GP_CACHE_REFUSED;
+    }
+    if (ok)
+        return GP_CACHE_FINE;
+
+    char dst[4200], src[4200];
+    snprintf(dst, sizeof dst, "%s.corrupt-%lld", path, (long long)time(NULL));
+    if (rename(path, dst) != 0) {
+        snprintf(errbuf, errlen, "the cache %s is corrupted and cannot be moved aside: %s", path,
+                 strerror(errno));
+        return GP_CACHE_REFUSED;
+    }
+    snprintf(src, sizeof src, "%s-wal", path);
+    char dwal[4210];
+    snprintf(dwal, sizeof dwal, "%s-wal", dst);
+    if (rename(src, dwal) != 0 && errno != ENOENT)
+        unlink(src);
+    snprintf(src, sizeof src, "%s-shm", path);
+    unlink(src);
+    if (moved_to != NULL && moved_len > 0)
+        snprintf(moved_to, moved_len, "%s", dst);
+    return GP_CACHE_MOVED_ASIDE;
+}
