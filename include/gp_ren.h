@@ -88,15 +88,19 @@ typedef struct gp_ren_options {
     double friction;           /**< mu: |F_x| <= mu F_y per stance foot */
     double min_vertical_bw;    /**< F_y >= this (fraction of body weight) */
     double clearance_m;        /**< swing sole height >= clearance sin^2(pi u), u in (0,1) over swing */
-    double closure_tol_m;      /**< |trailing foot - its rolling contact| <= tol in double support */
+    double closure_tol_m;      /**< |trailing foot - its rolling contact| <= tol: both x and y at heel
+                                    strike, y throughout double support */
+    double slip_tol_m;         /**< ... and |x| <= slip_tol after heel strike (the seed constrains
+                                    only the height of a stance foot) */
     double power_smoothing_W;  /**< |P| ~ sqrt(P^2 + e^2) - e */
     double ks_rho;             /**< KS aggregation sharpness for the segment ranges [1/rad] */
     double rfx_hc, rfx_to;     /**< horizontal-force transfer ratio at heel strike / toe off */
+    int cop_within_foot;       /**< add the GP_REN_C_COP constraints (1) */
 } gp_ren_options;
 
 /** Defaults: de Leva male, "sagittal" column (as Ren et al.), Hansen arc,
  *  200 samples, stride 2, knee 0..135 deg, ankle -50..20 deg, mu = 0.6,
- *  Fy >= 0, clearance 1 cm, closure 5 mm, smoothing 1 W, KS 50/rad,
+ *  Fy >= 0, clearance 1 cm, closure 5 mm, slip 3 cm, smoothing 1 W, KS 50/rad,
  *  horizontal ratio 0 -> 1. */
 void gp_ren_options_default(gp_ren_options *opt);
 
@@ -109,6 +113,8 @@ typedef enum gp_ren_cgroup {
     GP_REN_C_CLOSURE,     /**< trailing stance foot on its rolling contact (x, y, +/-) */
     GP_REN_C_VERTICAL,    /**< total vertical GRF */
     GP_REN_C_FRICTION,    /**< F_x^2 - mu^2 F_y^2 per loaded foot */
+    GP_REN_C_COP,         /**< centre of pressure between heel and toe tip, per loaded foot
+                               (optional: not in the seed's list, see docs/ren.md) */
     GP_REN_C_GROUPS
 } gp_ren_cgroup;
 

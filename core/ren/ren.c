@@ -47,10 +47,12 @@ void gp_ren_options_default(gp_ren_options *opt)
     opt->min_vertical_bw = 0.0;
     opt->clearance_m = 0.01;
     opt->closure_tol_m = 0.005;
+    opt->slip_tol_m = 0.03;
     opt->power_smoothing_W = 1.0;
     opt->ks_rho = 50.0;
     opt->rfx_hc = 0.0;
     opt->rfx_to = 1.0;
+    opt->cop_within_foot = 1;
 }
 
 const char *gp_ren_cgroup_name(gp_ren_cgroup g)
@@ -63,6 +65,7 @@ const char *gp_ren_cgroup_name(gp_ren_cgroup g)
     case GP_REN_C_CLOSURE: return "double-support closure";
     case GP_REN_C_VERTICAL: return "vertical GRF";
     case GP_REN_C_FRICTION: return "friction";
+    case GP_REN_C_COP: return "centre of pressure";
     default: return "unknown";
     }
 }
@@ -110,6 +113,8 @@ static void layout(gp_ren_model *m)
         n[GP_REN_C_CLOSURE] += p.closure ? 4 : 0;
         n[GP_REN_C_VERTICAL] += 1;
         n[GP_REN_C_FRICTION] += p.two_feet ? 2 : 1;
+        if (m->opt.cop_within_foot)
+            n[GP_REN_C_COP] += p.two_feet ? 4 : 2;
     }
     size_t at = 0;
     for (int g = 0; g < GP_REN_C_GROUPS; g++) {
@@ -207,7 +212,7 @@ gp_status gp_ren_model_init(gp_ren_model *out, const gp_ren_input *in,
         return field_fail(err, "constraint_stride", "1", 1, (double)(o.samples / 10),
                           (double)o.constraint_stride);
     if (!(o.friction > 0) || !(o.power_smoothing_W > 0) || !(o.ks_rho > 0) ||
-        !(o.closure_tol_m > 0) || !(o.clearance_m >= 0) || !(o.knee_max_rad > o.knee_min_rad) ||
+        !(o.closure_tol_m > 0) || !(o.slip_tol_m >= o.closure_tol_m) || !(o.clearance_m >= 0) || !(o.knee_max_rad > o.knee_min_rad) ||
         !(o.ankle_max_rad > o.ankle_min_rad))
         return GP_EINVAL;
     if ((int)o.sex < 0 || o.sex >= GP_DELEVA_SEX_COUNT || (int)o.gyration_axis < 0 ||
@@ -433,6 +438,7 @@ typedef struct ren_out {
     rd2 Ftot;
     rd closure_x, closure_y; /* trailing foot off its rolling contact (ds only) */
     rd2 sole_r[3];    /* right foot clearance points */
+    rd2 heel[2], toe[2]; /* heel and toe tip of each foot */
     double load[2];   /* vertical load share of each foot */
 } ren_out;
 
@@ -552,6 +558,10 @@ static void sample(const gp_ren_model *m, const double *x, const ren_phase *ph,
     }
     for (int k = 0; k < 3; k++)
         o->sole_r[k] = pos_on(o->ankle[0].p, &o->q[S_FOOT_R], m->sole_u[k], m->sole_n[k]);
+    for (int k = 0; k < 2; k++) {
+        o->heel[k] = pos_on(o->ankle[k].p, &o->q[foot[k]], m->sole_u[0], m->sole_n[0]);
+        o->toe[k] = pos_on(o->ankle[k].p, &o->q[foot[k]], m->sole_u[2], m->sole_n[2]);
+    }
 }
 
 /* smoothed |p| */
@@ -692,9 +702,10 @@ gp_status gp_ren_evaluate(const gp_ren_model *m, const double *x, double *energy
         }
         if (ph.closure) {
             const double tol = m->opt.closure_tol_m;
-            t1 = rd_addc(o.closure_x, -tol);
+            const double tx = ph.r > 0.0 ? m->opt.slip_tol_m : tol; /* heel strike: r = 0 */
+            t1 = rd_addc(o.closure_x, -tx);
             put(&sink, GP_REN_C_CLOSURE, &t1, CM_PER_M);
-            t1 = rd_addc(rd_scale(o.closure_x, -1.0), -tol);
+            t1 = rd_addc(rd_scale(o.closure_x, -1.0), -tx);
             put(&sink, GP_REN_C_CLOSURE, &t1, CM_PER_M);
             t1 = rd_addc(o.closure_y, -tol);
             put(&sink, GP_REN_C_CLOSURE, &t1, CM_PER_M);
@@ -710,6 +721,16 @@ gp_status gp_ren_evaluate(const gp_ren_model *m, const double *x, double *energy
             const rd fx = rd_scale(o.F[k].x, 1.0 / bw), fy = rd_scale(o.F[k].y, 1.0 / bw);
             t1 = rd_sub(rd_mul(fx, fx), rd_scale(rd_mul(fy, fy), mu2));
             put(&sink, GP_REN_C_FRICTION, &t1, 1.0);
+            if (!m->opt.cop_within_foot)
+                continue;
+            /* (cop - ankle) Fy = Mg - y_a Fx, kept between heel and toe:
+             * moments in BW x 10 cm */
+            const rd lever = rd_sub(o.Mg[k], rd_mul(o.ankle[k].p.y, o.F[k].x));
+            const double sc = 1.0 / (0.1 * bw);
+            t1 = rd_sub(lever, rd_mul(rd_sub(o.toe[k].x, o.ankle[k].p.x), o.F[k].y));
+            put(&sink, GP_REN_C_COP, &t1, sc);
+            t1 = rd_sub(rd_mul(rd_sub(o.heel[k].x, o.ankle[k].p.x), o.F[k].y), lever);
+            put(&sink, GP_REN_C_COP, &t1, sc);
         }
     }
     *energy_J = E;

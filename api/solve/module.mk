@@ -1,0 +1,46 @@
+# api/solve: the Ren (2007) optimiser (NLopt SLSQP, multistart, families)
+# -> libgpsolve.a; its tests, benchmark and validation.
+SOLVE_SRC := $(sort $(wildcard api/solve/*.c))
+SOLVE_OBJ := $(SOLVE_SRC:%.c=$(BUILD)/%.o)
+SOLVE_LIB := $(BUILD)/lib/libgpsolve.a
+LDLIBS_SOLVE := -lnlopt $(LDLIBS_CORE)
+
+$(SOLVE_LIB): $(SOLVE_OBJ)
+	@mkdir -p $(dir $@)
+	$(AR) rcs $@ $^
+
+all: $(SOLVE_LIB)
+
+# ---- tests (tests/solve/test_*.c, cmocka) -------------------------------
+SOLVE_TEST_SRC := $(sort $(wildcard tests/solve/test_*.c))
+SOLVE_TEST_BIN := $(SOLVE_TEST_SRC:tests/solve/%.c=$(BUILD)/tests/solve/%)
+
+$(BUILD)/tests/solve/test_%: $(BUILD)/tests/solve/test_%.o $(SOLVE_LIB) $(CORE_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ -o $@ -lcmocka -pthread $(LDLIBS_SOLVE)
+
+.PHONY: solve-test validate-ren
+solve-test: $(SOLVE_TEST_BIN)
+	@tests/run_tests.sh $(SOLVE_TEST_BIN)
+
+TEST_TARGETS += solve-test
+SAN_TEST_TARGETS += solve-test
+
+# ---- benchmark: the paper's case, time per start and in total -----------
+BENCH_REN_BIN := $(BUILD)/tests/bench_ren
+$(BENCH_REN_BIN): $(BUILD)/tests/bench/bench_ren.o $(SOLVE_LIB) $(CORE_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ -o $@ $(LDLIBS_SOLVE)
+
+BENCH_EXTRA += $(BENCH_REN_BIN)
+BENCH_EXTRA_RUN += $(BENCH_REN_BIN)
+
+# ---- validation against Fukuchi 2018 WBDS -> docs/validation-ren.md -----
+VALIDATE_REN_SRC := $(sort $(wildcard tests/validation_ren/*.c))
+VALIDATE_REN_BIN := $(BUILD)/tests/validate_ren
+$(VALIDATE_REN_BIN): $(VALIDATE_REN_SRC:%.c=$(BUILD)/%.o) $(SOLVE_LIB) $(CORE_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ -o $@ $(LDLIBS_SOLVE)
+
+validate-ren: $(VALIDATE_REN_BIN)
+	$(VALIDATE_REN_BIN) --data $(SHARED)/data/fukuchi2018_wbds --out docs/validation-ren.md
