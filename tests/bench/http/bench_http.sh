@@ -111,11 +111,14 @@ gp_wait_http "$NURL" 10 || die "nginx did not start: $(cat "$T/nginx/logs/error.
 cmp -s <(curl -s "$NURL") "$T/response.json" || die "nginx does not serve the same bytes"
 
 # ---- the three runs --------------------------------------------------------------
+LOAD0=$(cut -d' ' -f1-3 /proc/loadavg)
 hits0=$(gp_metric "$DPORT" gaitpredict_cache_hits_total)
+hot0=$(gp_metric "$DPORT" gaitpredict_hot_cache_hits_total)
 miss0=$(gp_metric "$DPORT" gaitpredict_cache_misses_total)
 run_wrk hit "$URL"
 H_RPS=$RPS H_P50=$P50 H_P99=$P99 H_BAD=$NON2XX H_SE=$SOCKERR H_N=$REQS
 hits1=$(gp_metric "$DPORT" gaitpredict_cache_hits_total)
+hot1=$(gp_metric "$DPORT" gaitpredict_hot_cache_hits_total)
 H_HWM=$(vm "$DPID" VmHWM)
 
 run_wrk miss "http://127.0.0.1:$DPORT/" -s "$HERE/miss.lua"
@@ -141,7 +144,7 @@ printf '%-26s %12.0f %10.3f %10.3f %10s %9s  %s\n' "(a) daemon, cache hits" "$H_
 printf '%-26s %12.0f %10.3f %10.3f %10s %9s  %s\n' "(b) daemon, cache misses" "$M_RPS" "$M_P50" "$M_P99" "$M_N" "$M_BAD" "$M_SE"
 printf '%-26s %12.0f %10.3f %10.3f %10s %9s  %s\n' "(c) nginx, static file" "$N_RPS" "$N_P50" "$N_P99" "$N_N" "$N_BAD" "$N_SE"
 echo
-echo "cache counters during (a): $((hits1 - hits0)) hits; during (b): $((miss2 - miss0)) misses, $((hits2 - hits1)) hits"
+echo "cache counters during (a): $((hits1 - hits0)) hits ($((${hot1:-0} - ${hot0:-0})) from memory); during (b): $((miss2 - miss0)) misses, $((hits2 - hits1)) hits"
 echo "cache after (b): $ROWS rows, ${DB_MB} MB on disk (--cache-max-rows $CACHE_ROWS)"
 R_H=$(pct "$H_RPS" "$N_RPS")
 R_M=$(pct "$M_RPS" "$N_RPS")
@@ -153,4 +156,5 @@ printf 'p99 cache misses = %6.3f ms  target <= 5 ms    %s\n' "$M_P99" "$(ok "$M_
 printf 'p99 nginx static = %6.3f ms  (this machine'"'"'s floor for 64 connections)\n' "$N_P99"
 echo "daemon peak RSS (VmHWM): $H_HWM kB after (a), $M_HWM kB after (b); VmRSS now $(vm "$DPID" VmRSS) kB"
 echo "(wrk and the server share this machine's $(nproc) CPUs; figures vary by a few per cent run to run)"
+echo "load average before the runs: $LOAD0; after: $(cut -d' ' -f1-3 /proc/loadavg) (above $(nproc), other work competed for the CPUs: compare ratios, not absolutes)"
 exit 0
