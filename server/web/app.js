@@ -78,7 +78,7 @@
     var p = parseNumber(raw);
     if (!p) return 'Enter a number, e.g. ' + f.example + '.';
     if (r && (p.value < r.min || p.value > r.max))
-      return f.what + ' must be between ' + short(r.min) + ' and ' + short(r.max) + ' ' + r.unit + '.';
+      return 'Must be between ' + short(r.min) + ' and ' + short(r.max) + ' ' + r.unit + '.';
     return null;
   }
 
@@ -289,6 +289,10 @@
       $('export-' + fm).addEventListener('click', function () { download(fm); });
     });
     $('print').addEventListener('click', function () { window.print(); });
+    $('patient').addEventListener('input', function () {
+      $('patient-error').textContent = '';
+      $('patient').removeAttribute('aria-invalid');
+    });
     window.addEventListener('beforeprint', function () { if (last) fillPrintHead(); });
 
     /* empty frames of the plots, so nothing moves when results arrive */

@@ -17,7 +17,7 @@
   'use strict';
   var NS = 'http://www.w3.org/2000/svg';
   var W = 360, H = 230;
-  var M = { l: 52, r: 10, t: 26, b: 38 };
+  var M = { l: 52, r: 10, t: 34, b: 38 };
 
   function el(name, attrs, parent) {
     var e = document.createElementNS(NS, name);
@@ -70,7 +70,7 @@
       preserveAspectRatio: 'xMidYMid meet', focusable: 'false'
     }, host);
     el('title', {}, svg).textContent = spec.title + ' [' + spec.unit + ']';
-    text(svg, M.l, 15, spec.title, 'ptitle', 'start');
+    text(svg, M.l, 14, spec.title, 'ptitle', 'start');
 
     var gShade = el('g', { 'class': 'shade' }, svg);
     spec.shade.forEach(function (b) {
@@ -95,7 +95,7 @@
     var gMark = el('g', { 'class': 'marker' }, svg);
     spec.markers.forEach(function (m) {
       el('line', { x1: sx(m.x), x2: sx(m.x), y1: M.t, y2: M.t + ph }, gMark);
-      text(gMark, sx(m.x) + 2, M.t - 3, m.label, 'mlabel', 'start');
+      text(gMark, sx(m.x) + 2, M.t - 4, m.label, 'mlabel', 'start');
     });
 
     spec.series.forEach(function (s) {
