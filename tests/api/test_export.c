@@ -1,0 +1,354 @@
+/**
+ * @file test_export.c
+ * @brief Unit tests of the exports (OpenSim .sto, FHIR R4 Bundle), their
+ *        options (format, patient_reference), the inch and pound fields,
+ *        and the input ranges against the OpenAPI document.
+ */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+#include <jansson.h>
+
+#include "gp_api.h"
+#include "gp_export.h"
+#include "gp_units.h"
+
+static gp_api_request parse_ok(const char *json)
+{
+    gp_api_request r;
+    gp_api_error e;
+    memset(&e, 0, sizeof e);
+    gp_status st = gp_api_parse_json(json, strlen(json), &r, &e);
+    if (st != GP_OK)
+        fprintf(stderr, "parse: %s\n", e.message);
+    assert_int_equal(st, GP_OK);
+    return r;
+}
+
+static void test_inches_and_pounds(void **state)
+{
+    (void)state;
+    gp_api_request r = parse_ok("{\"leg_length_in\":36,\"body_mass_lb\":160,\"cadence_steps_per_min\":110}");
+    assert_true(fabs(r.input.leg_length_m - 36 * 0.0254) < 1e-15);
+    assert_true(fabs(r.input.body_mass_kg - 160 * 0.45359237) < 1e-12);
+    assert_int_equal(r.leg_length_unit, GP_API_LEN_IN);
+    assert_int_equal(r.mass_unit, GP_API_MASS_LB);
+
+    gp_api_error e;
+    r = parse_ok("{\"leg_length_in\":60,\"body_mass_kg\":72,\"cadence_steps_per_min\":110}");
+    assert_int_not_equal(gp_api_validate(&r, &e), GP_OK);
+    assert_string_equal(e.field, "leg_length_in");
+    assert_non_null(strstr(e.message, "between 23.622 and 47.2441 in (got 60)"));
+    r = parse_ok("{\"leg_length_cm\":90,\"body_mass_lb\":600,\"cadence_steps_per_min\":110}");
+    assert_int_not_equal(gp_api_validate(&r, &e), GP_OK);
+    assert_string_equal(e.field, "body_mass_lb");
+    assert_non_null(strstr(e.message, "between 66.1387 and 551.156 lb (got 600)"));
+
+    const char *conflicts[] = {
+        "{\"leg_length_in\":36,\"leg_length_cm\":90,\"body_mass_kg\":72,\"cadence_steps_per_min\":110}",
+        "{\"leg_length_in\":36,\"body_mass_kg\":72,\"body_mass_lb\":160,\"cadence_steps_per_min\":110}"};
+    for (size_t i = 0; i < 2; i++) {
+        assert_int_not_equal(gp_api_parse_json(conflicts[i], strlen(conflicts[i]), &r, &e), GP_OK);
+        assert_string_equal(e.code, "conflicting_fields");
+    }
+}
+
+static double range_of(json_t *ranges, const char *field, const char *bound)
+{
+    json_t *f = json_object_get(ranges, field);
+    assert_non_null(f);
+    return json_number_value(json_object_get(f, bound));
+}
+
+/** Every input field of the OpenAPI request schema states the API's range. */
+static void test_ranges_match_core_and_openapi(void **state)
+{
+    (void)state;
+    char buf[2048];
+    assert_int_equal(gp_api_input_ranges_json(buf, sizeof buf), GP_OK);
+    json_t *ranges = json_loads(buf, 0, NULL);
+    assert_non_null(ranges);
+    assert_true(range_of(ranges, "leg_length_m", "min") == GP_ZHAO_LEG_LENGTH_MIN_M);
+    assert_true(fabs(range_of(ranges, "leg_length_cm", "max") - 120) < 1e-12);
+    assert_true(fabs(range_of(ranges, "leg_length_in", "min") - 0.6 / 0.0254) < 1e-12);
+    assert_true(fabs(range_of(ranges, "body_mass_lb", "max") - 250 / 0.45359237) < 1e-9);
+    assert_true(fabs(range_of(ranges, "cadence_steps_per_min", "min") - 60) < 1e-12);
+    assert_int_equal(gp_api_input_ranges_json(buf, 10), GP_ESIZE);
+
+    size_t len;
+    const char *doc = gp_api_openapi(&len);
+    json_t *oa = json_loadb(doc, len, 0, NULL);
+    assert_non_null(oa);
+    json_t *props = json_object_get(
+        json_object_get(json_object_get(json_object_get(oa, "components"), "schemas"),
+                        "PredictionRequest"),
+        "properties");
+    assert_non_null(props);
+    const char *fields[] = {"leg_length_m", "leg_length_cm", "leg_length_in", "body_mass_kg",
+                            "body_mass_lb", "cadence_steps_per_min", "cadence_strides_per_s"};
+    for (size_t i = 0; i < sizeof fields / sizeof fields[0]; i++) {
+        json_t *p = json_object_get(props, fields[i]);
+        if (p == NULL)
+            fprintf(stderr, "openapi lacks %s\n", fields[i]);
+        assert_non_null(p);
+        double lo = json_number_value(json_object_get(p, "minimum"));
+        double hi = json_number_value(json_object_get(p, "maximum"));
+        /* the document rounds to what %.6g prints, like the error messages */
+        double rlo = range_of(ranges, fields[i], "min"), rhi = range_of(ranges, fields[i], "max");
+        if (fabs(lo - rlo) > 5e-6 * rlo || fabs(hi - rhi) > 5e-6 * rhi)
+            fprintf(stderr, "%s: openapi %g..%g, api %.17g..%.17g\n", fields[i], lo, hi, rlo, rhi);
+        assert_true(fabs(lo - rlo) <= 5e-6 * rlo && fabs(hi - rhi) <= 5e-6 * rhi);
+    }
+    json_decref(oa);
+    json_decref(ranges);
+}
+
+static void test_patient_reference_syntax(void **state)
+{
+    (void)state;
+    const char *good[] = {"Patient/123", "Patient/a-b.C", "Patient/x/_history/2",
+                          "https://fhir.hospital.test/r4/Patient/987",
+                          "http://localhost:8080/fhir/Patient/p1",
+                          "urn:uuid:0f8fad5b-d9cb-469f-a165-70867728950e"};
+    const char *bad[] = {"", "123", "patient/123", "Patient/", "Patient/a b", "Patient/<x>",
+                         "Patient/\"x\"", "Observation/1", "Patient/1/_history/",
+                         "ftp://h/Patient/1", "https:///Patient/1", "https://h/a b/Patient/1",
+                         "urn:uuid:0f8fad5b", "Patient/1?x=2",
+                         "Patient/12345678901234567890123456789012345678901234567890123456789012345"};
+    gp_api_error e;
+    for (size_t i = 0; i < sizeof good / sizeof good[0]; i++) {
+        if (gp_export_check_reference(good[i], &e) != GP_OK)
+            fprintf(stderr, "rejected %s\n", good[i]);
+        assert_int_equal(gp_export_check_reference(good[i], &e), GP_OK);
+    }
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        if (gp_export_check_reference(bad[i], &e) == GP_OK)
+            fprintf(stderr, "accepted %s\n", bad[i]);
+        assert_int_not_equal(gp_export_check_reference(bad[i], &e), GP_OK);
+        assert_string_equal(e.field, "patient_reference");
+        assert_int_equal(e.http_status, 422);
+    }
+    char longref[400] = "Patient/";
+    memset(longref + 8, 'a', 300);
+    longref[308] = '\0';
+    assert_int_not_equal(gp_export_check_reference(longref, &e), GP_OK);
+}
+
+static void test_options_from_kv_and_json(void **state)
+{
+    (void)state;
+    gp_api_kv kv[] = {{"leg_length_cm", "92"}, {"format", "sto"}, {"body_mass_kg", "72"},
+                      {"patient_reference", "Patient/1"}, {"cadence_steps_per_min", "110"}};
+    size_t n = 5;
+    gp_export_request ex;
+    memset(&ex, 0, sizeof ex);
+    gp_api_error e;
+    assert_int_equal(gp_export_take_kv(kv, &n, &ex, &e), GP_OK);
+    assert_int_equal(n, 3);
+    assert_string_equal(kv[1].key, "body_mass_kg");
+    assert_int_equal(ex.format, GP_EXPORT_STO);
+    assert_string_equal(ex.patient_reference, "Patient/1");
+
+    gp_api_kv dup[] = {{"format", "csv"}, {"format", "json"}};
+    n = 2;
+    assert_int_not_equal(gp_export_take_kv(dup, &n, &ex, &e), GP_OK);
+    assert_string_equal(e.code, "duplicate_field");
+    gp_api_kv badf[] = {{"format", "xml"}};
+    n = 1;
+    assert_int_not_equal(gp_export_take_kv(badf, &n, &ex, &e), GP_OK);
+    assert_string_equal(e.field, "format");
+
+    const char *body = "{\"leg_length_cm\":92,\"format\":\"fhir\",\"body_mass_kg\":72,"
+                       "\"patient_reference\":\"Patient/7\",\"cadence_steps_per_min\":110}";
+    char *stripped = NULL;
+    size_t slen = 0;
+    memset(&ex, 0, sizeof ex);
+    assert_int_equal(gp_export_take_json(body, strlen(body), &ex, &stripped, &slen, &e), GP_OK);
+    assert_non_null(stripped);
+    assert_null(strstr(stripped, "format"));
+    assert_int_equal(ex.format, GP_EXPORT_FHIR);
+    gp_api_request r = parse_ok(stripped);
+    assert_true(fabs(r.input.leg_length_m - 0.92) < 1e-12);
+    free(stripped);
+
+    const char *plain = "{\"leg_length_cm\":92}";
+    assert_int_equal(gp_export_take_json(plain, strlen(plain), &ex, &stripped, &slen, &e), GP_OK);
+    assert_null(stripped);
+    const char *broken = "{\"leg_length_cm\":";
+    assert_int_equal(gp_export_take_json(broken, strlen(broken), &ex, &stripped, &slen, &e), GP_OK);
+    assert_null(stripped);
+    const char *wrong = "{\"format\":3}";
+    assert_int_not_equal(gp_export_take_json(wrong, strlen(wrong), &ex, &stripped, &slen, &e),
+                         GP_OK);
+    assert_string_equal(e.code, "invalid_type");
+
+    assert_int_equal(gp_export_format_from_accept("application/fhir+json"), GP_EXPORT_FHIR);
+    assert_int_equal(gp_export_format_from_accept("text/csv"), GP_EXPORT_CSV);
+    assert_int_equal(gp_export_format_from_accept("text/csv, application/json"), GP_EXPORT_NONE);
+    assert_int_equal(gp_export_format_from_accept(NULL), GP_EXPORT_NONE);
+}
+
+static const char REQ[] = "{\"leg_length_cm\":92,\"body_mass_kg\":72,\"cadence_steps_per_min\":110,"
+                          "\"samples\":11}";
+
+/** The API's JSON of the same request, for comparing values and signs. */
+static json_t *api_json(const gp_api_request *r)
+{
+    char *out;
+    size_t len;
+    gp_api_error e;
+    assert_int_equal(gp_api_run(r, GP_API_FORMAT_JSON, &out, &len, &e), GP_OK);
+    json_t *j = json_loadb(out, len, 0, NULL);
+    free(out);
+    assert_non_null(j);
+    return j;
+}
+
+static double series_at(json_t *doc, const char *side, const char *name, size_t k)
+{
+    json_t *a = json_object_get(json_object_get(json_object_get(doc, "series"), side), name);
+    assert_non_null(a);
+    return json_number_value(json_array_get(a, k));
+}
+
+static void test_sto(void **state)
+{
+    (void)state;
+    gp_api_request r = parse_ok(REQ);
+    gp_export_request ex;
+    memset(&ex, 0, sizeof ex);
+    ex.format = GP_EXPORT_STO;
+    char *out;
+    size_t len;
+    gp_api_error e;
+    assert_int_equal(gp_export_run(&r, &ex, &out, &len, &e), GP_OK);
+    assert_int_equal(strlen(out), len);
+    assert_non_null(strstr(out, "\nversion=1\nnRows=11\nnColumns=15\ninDegrees=yes\n"));
+    char *body = strstr(out, "endheader\n");
+    assert_non_null(body);
+    body += strlen("endheader\n");
+    assert_true(strncmp(body, "time\thip_flexion_r\tknee_angle_r\t", 32) == 0);
+
+    json_t *doc = api_json(&r);
+    /* rows: 11, 15 tab-separated numbers each; signs as documented */
+    char *save = NULL, *line = strtok_r(strchr(body, '\n') + 1, "\n", &save);
+    size_t rows = 0;
+    while (line != NULL) {
+        double v[15];
+        size_t nv = 0;
+        char *p = line;
+        while (nv < 15) {
+            char *end;
+            v[nv++] = strtod(p, &end);
+            assert_true(end != p);
+            if (*end != '\t')
+                break;
+            p = end + 1;
+        }
+        assert_int_equal(nv, 15);
+        double kf = series_at(doc, "right", "knee_flexion_deg", rows);
+        double he = series_at(doc, "right", "hip_extensor_moment_Nm", rows);
+        double ke = series_at(doc, "left", "knee_extensor_moment_Nm", rows);
+        double pf = series_at(doc, "left", "ankle_plantarflexor_moment_Nm", rows);
+        assert_true(fabs(v[2] + kf) < 1e-5 * (1 + fabs(kf)));  /* knee_angle_r = -flexion */
+        assert_true(fabs(v[3] + he) < 1e-5 * (1 + fabs(he)));  /* hip_flexion_r_moment = -extensor */
+        assert_true(fabs(v[11] - ke) < 1e-5 * (1 + fabs(ke))); /* knee_angle_l_moment = +extensor */
+        assert_true(fabs(v[12] + pf) < 1e-5 * (1 + fabs(pf))); /* ankle_angle_l_moment = -plantarflexor */
+        rows++;
+        line = strtok_r(NULL, "\n", &save);
+    }
+    assert_int_equal(rows, 11);
+    json_decref(doc);
+    free(out);
+}
+
+static void test_fhir(void **state)
+{
+    (void)state;
+    gp_api_request r = parse_ok(REQ);
+    gp_export_request ex;
+    memset(&ex, 0, sizeof ex);
+    ex.format = GP_EXPORT_FHIR;
+    snprintf(ex.patient_reference, sizeof ex.patient_reference, "Patient/p-1");
+    snprintf(ex.issued, sizeof ex.issued, "2026-01-02T03:04:05Z");
+    char *out;
+    size_t len;
+    gp_api_error e;
+    assert_int_equal(gp_export_run(&r, &ex, &out, &len, &e), GP_OK);
+    json_error_t jerr;
+    json_t *b = json_loadb(out, len, JSON_REJECT_DUPLICATES, &jerr);
+    if (b == NULL)
+        fprintf(stderr, "FHIR JSON: %s at %d\n", jerr.text, jerr.line);
+    assert_non_null(b);
+    assert_string_equal(json_string_value(json_object_get(b, "resourceType")), "Bundle");
+    assert_string_equal(json_string_value(json_object_get(b, "timestamp")), "2026-01-02T03:04:05Z");
+    json_t *entry = json_object_get(b, "entry");
+    size_t nobs = 0, nrep = 0, i;
+    json_t *en;
+    json_t *doc = api_json(&r);
+    double period_s = json_number_value(
+        json_object_get(json_object_get(doc, "gait_cycle"), "cycle_period_s"));
+    json_array_foreach(entry, i, en) {
+        json_t *res = json_object_get(en, "resource");
+        const char *type = json_string_value(json_object_get(res, "resourceType"));
+        if (strcmp(type, "DiagnosticReport") == 0) {
+            nrep++;
+            assert_int_equal(json_array_size(json_object_get(res, "result")), 16);
+        }
+        if (strcmp(type, "Observation") != 0)
+            continue;
+        nobs++;
+        assert_string_equal(
+            json_string_value(json_object_get(json_object_get(res, "subject"), "reference")),
+            "Patient/p-1");
+        json_t *sd = json_object_get(res, "valueSampledData");
+        assert_int_equal(json_integer_value(json_object_get(sd, "dimensions")), 1);
+        double period = json_number_value(json_object_get(sd, "period"));
+        /* the JSON carries the period to 7 significant digits */
+        assert_true(fabs(period - 1000.0 * period_s / 10) < 1e-6 * period);
+        const char *data = json_string_value(json_object_get(sd, "data"));
+        size_t tokens = 1;
+        for (const char *p = data; *p; p++)
+            tokens += *p == ' ';
+        assert_int_equal(tokens, 11);
+        json_t *code = json_array_get(json_object_get(json_object_get(res, "code"), "coding"), 0);
+        assert_string_equal(json_string_value(json_object_get(code, "system")),
+                            GP_EXPORT_FHIR_CODESYSTEM);
+        if (strcmp(json_string_value(json_object_get(code, "code")), "left-knee-flexion-angle") ==
+            0) {
+            double first = strtod(data, NULL);
+            assert_true(fabs(first - series_at(doc, "left", "knee_flexion_deg", 0)) < 1e-4);
+        }
+    }
+    assert_int_equal(nobs, 16);
+    assert_int_equal(nrep, 1);
+    /* the same request, patient and instant give the same Bundle */
+    char *again;
+    size_t len2;
+    assert_int_equal(gp_export_run(&r, &ex, &again, &len2, &e), GP_OK);
+    assert_int_equal(len, len2);
+    assert_memory_equal(out, again, len);
+    free(again);
+    json_decref(doc);
+    json_decref(b);
+    free(out);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_inches_and_pounds),
+        cmocka_unit_test(test_ranges_match_core_and_openapi),
+        cmocka_unit_test(test_patient_reference_syntax),
+        cmocka_unit_test(test_options_from_kv_and_json),
+        cmocka_unit_test(test_sto),
+        cmocka_unit_test(test_fhir),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,111 @@
+#!/bin/sh
+# gaitpredictd: the web page and the exports, end to end on 127.0.0.1 —
+# / and /web/* embedded (types, CSP), /v1/version inputs, format= and
+# Accept negotiation (json, csv, sto, fhir), patient_reference checks,
+# POST bodies with output options, no caching of exports. The browser
+# tests (tests/browser) validate the FHIR Bundle against the R4 schema.
+here=$(dirname "$0")
+. "$here/lib.sh"
+: "${GAITPREDICTD:?set GAITPREDICTD to the daemon binary}"
+
+Q='leg_length_cm=92&body_mass_kg=72&cadence_steps_per_min=110&samples=11'
+JSON='Content-Type: application/json'
+
+t_page() {
+    http GET / && status_is 200 && [ "$(header Content-Type)" = "text/html; charset=utf-8" ] &&
+        body_has '<form id="predict-form"' && body_has '/web/app.js' &&
+        header Content-Security-Policy | grep -q "default-src 'none'" || return 1
+    for f in app.js plot.js app.css; do
+        http GET "/web/$f" && status_is 200 || return 1
+    done
+    http GET /web/app.js && header Content-Type | grep -q '^text/javascript' &&
+        http GET /web/app.css && header Content-Type | grep -q '^text/css' &&
+        ! grep -q 'https\?://' "$T/body"
+}
+t_no_cdn() {
+    for f in / /web/app.js /web/plot.js /web/app.css; do
+        http GET "$f" || return 1
+        # the only URLs in the assets: the SVG namespace
+        if grep -o 'https\?://[^"'"'"' )]*' "$T/body" | grep -v '^http://www.w3.org/2000/svg$' | grep -q .; then
+            echo "$f loads something from outside"; return 1
+        fi
+    done
+}
+t_version_inputs() {
+    http GET /v1/version && status_is 200 && body_has '"inputs":{"leg_length_m":{' &&
+        body_has '"leg_length_in":{"quantity":"leg_length","unit":"in","min":23.62' &&
+        body_has '"body_mass_lb":{"quantity":"body_mass","unit":"lb","min":66.13'
+}
+t_inch_pound_fields() {
+    http GET '/v1/predictions?leg_length_in=36&body_mass_lb=160&cadence_steps_per_min=110&samples=3' &&
+        status_is 200 && body_has '"leg_length_m":0.914[34]' || return 1
+    http GET '/v1/predictions?leg_length_in=50&body_mass_lb=160&cadence_steps_per_min=110' &&
+        status_is 422 && body_has 'leg_length_in must be between 23.622 and 47.2441 in (got 50)'
+}
+t_format_csv_equals_accept_csv() {
+    http GET "/v1/predictions?$Q&format=csv" && status_is 200 &&
+        header Content-Type | grep -q '^text/csv' || return 1
+    cp "$T/body" "$T/a.csv"
+    http GET "/v1/predictions?$Q" -H 'Accept: text/csv' && cmp -s "$T/body" "$T/a.csv" || return 1
+    # format wins over Accept
+    http GET "/v1/predictions?$Q&format=json" -H 'Accept: text/csv' && body_has '^{"cached"'
+}
+t_sto() {
+    http GET "/v1/predictions?$Q&format=sto" && status_is 200 || return 1
+    header Content-Disposition | grep -q 'filename="gaitpredict.sto"' &&
+        [ "$(header Cache-Control)" = no-store ] || return 1
+    sed -n 2,5p "$T/body" | tr '\n' ' ' | grep -q '^version=1 nRows=11 nColumns=15 inDegrees=yes $' || return 1
+    n=$(sed '1,/^endheader$/d' "$T/body" | wc -l)
+    [ "$n" -eq 12 ] || { echo "rows+labels $n"; return 1; }
+    sed '1,/^endheader$/d' "$T/body" | head -1 | cut -f1-3 | grep -q "^time	hip_flexion_r	knee_angle_r$" &&
+        sed '1,/^endheader$/d' "$T/body" | awk -F'\t' 'NF != 15 { exit 1 }'
+}
+t_fhir() {
+    http GET "/v1/predictions?$Q&format=fhir&patient_reference=Patient/p-9" && status_is 200 &&
+        header Content-Type | grep -q '^application/fhir+json' || return 1
+    body_has '"resourceType":"Bundle"' && body_has '"resourceType":"DiagnosticReport"' &&
+        body_has '"subject":{"reference":"Patient/p-9"}' &&
+        [ "$(grep -o '"resourceType":"Observation"' "$T/body" | wc -l)" -eq 16 ] &&
+        body_has '"system":"http://unitsofmeasure.org","code":"N.m"' || return 1
+    http GET "/v1/predictions?$Q" -H 'Accept: application/fhir+json' && status_is 200 &&
+        body_has '"resourceType":"Bundle"' && ! body_has '"subject"'
+}
+t_fhir_post_body_options() {
+    http POST /v1/predictions -H "$JSON" \
+        -d '{"leg_length_cm":92,"body_mass_kg":72,"cadence_steps_per_min":110,"samples":11,"format":"fhir","patient_reference":"urn:uuid:0f8fad5b-d9cb-469f-a165-70867728950e"}' &&
+        status_is 200 && body_has '"reference":"urn:uuid:0f8fad5b-d9cb-469f-a165-70867728950e"' || return 1
+    http POST /v1/predictions -H "$JSON" \
+        -d '{"leg_length_cm":92,"body_mass_kg":72,"cadence_steps_per_min":110,"samples":11,"format":"csv"}' &&
+        status_is 200 && head -1 "$T/body" | grep -q '^cycle_fraction,'
+}
+t_export_errors() {
+    http GET "/v1/predictions?$Q&format=xml" && status_is 422 && body_has '"field":"format"' || return 1
+    http GET "/v1/predictions?$Q&format=fhir&patient_reference=Patient/%3Cx%3E" && status_is 422 &&
+        body_has '"field":"patient_reference"' || return 1
+    http GET "/v1/predictions?$Q&patient_reference=Patient/1" && status_is 422 &&
+        body_has 'FHIR export only' || return 1
+    http GET "/v1/predictions?$Q&format=sto&format=csv" && status_is 422 &&
+        body_has '"code":"duplicate_field"' || return 1
+    http GET "/v1/predictions?leg_length_cm=200&body_mass_kg=72&cadence_steps_per_min=110&format=sto" &&
+        status_is 422 && body_has 'between 60 and 120 cm'
+}
+t_exports_not_cached() {
+    before=$(sqlite3 "$DB" 'SELECT count(*) FROM cache')
+    http GET '/v1/predictions?leg_length_cm=91&body_mass_kg=71&cadence_steps_per_min=111&format=fhir' &&
+        status_is 200 && [ -z "$(header X-Cache)" ] || return 1
+    [ "$(sqlite3 "$DB" 'SELECT count(*) FROM cache')" = "$before" ]
+}
+
+start_daemon || { finish; }
+check web_page_and_assets t_page
+check web_assets_load_nothing_from_outside t_no_cdn
+check version_lists_input_ranges t_version_inputs
+check inch_and_pound_fields t_inch_pound_fields
+check format_csv_equals_accept_csv t_format_csv_equals_accept_csv
+check export_sto t_sto
+check export_fhir_get_and_accept t_fhir
+check export_post_body_options t_fhir_post_body_options
+check export_errors t_export_errors
+check exports_are_not_cached t_exports_not_cached
+check daemon_stops_cleanly stop_daemon
+finish
