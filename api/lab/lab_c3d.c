@@ -814,8 +814,12 @@ gp_status gp_lab_c3d_parse(const void *buf, size_t len,
                  {"MOMENTS", GP_LAB_POINT_MOMENT}, {"POWERS", GP_LAB_POINT_POWER},
                  {"SCALARS", GP_LAB_POINT_SCALAR}};
     /* point kinds: at most GP_LAB_MAX_MARKERS labels per kind are looked at */
-    size_t nk = 0;
-    kind_label *kl = gp_lab__alloc(5 * GP_LAB_MAX_MARKERS, sizeof *kl);
+    size_t nk = 0, nk_max = 0;
+    for (size_t k = 0; k < sizeof kinds / sizeof kinds[0]; k++) {
+        size_t ns = param_nstrings(gp_lab_c3d_find(c, "POINT", kinds[k].param));
+        nk_max += ns < GP_LAB_MAX_MARKERS ? ns : GP_LAB_MAX_MARKERS;
+    }
+    kind_label *kl = gp_lab__alloc(nk_max, sizeof *kl);
     if (kl == NULL) {
         st = fail_oom(err, "POINT:LABELS");
         goto fail;
