@@ -95,7 +95,7 @@ typedef struct gp_ren_options {
     double power_smoothing_W;  /**< |P| ~ sqrt(P^2 + e^2) - e */
     double ks_rho;             /**< KS aggregation sharpness for the segment ranges [1/rad] */
     double rfx_hc, rfx_to;     /**< horizontal-force transfer ratio at heel strike / toe off */
-    int cop_within_foot;       /**< add the GP_REN_C_COP constraints (1) */
+    int cop_within_foot;       /**< add the GP_REN_C_COP constraints (0) */
 } gp_ren_options;
 
 /** Defaults: de Leva male, "sagittal" column (as Ren et al.), Hansen arc,

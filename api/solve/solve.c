@@ -33,6 +33,7 @@ void gp_solve_options_default(gp_solve_options *o)
     o->starts = 12;
     o->restarts = 1;
     o->phase1_weight = 1e-3;
+    o->continuation_stages = 1;
     o->seed = 1;
     o->perturb_rad = 0.15;
     o->harmonic_noise_rad = 0.0;
@@ -203,7 +204,23 @@ static gp_status local_run(const gp_ren_model *m, const double *x0, const gp_sol
     }
     for (size_t i = 0; i < m->n_con; i++)
         tol[i] = 0.1 * o->feasibility_tol;
-    /* phase 1 */
+    /* continuation in speed: solve at a fraction of the stride first, from
+     * standing, and warm-start each stage from the last (stage factors
+     * (s + 1) / stages); every stage has its feasibility phase then SLSQP */
+    const int stages = o->continuation_stages > 0 ? o->continuation_stages : 1;
+    nlopt_result rc = NLOPT_FAILURE;
+    for (int stage = 0; stage < stages && !k.cancel_requested; stage++) {
+    gp_ren_model ms = *m;
+    if (stage + 1 < stages) {
+        gp_ren_input in = m->in;
+        in.speed_m_s *= (double)(stage + 1) / (double)stages;
+        if (in.speed_m_s < 0.3)
+            in.speed_m_s = 0.3;
+        if (gp_ren_model_init(&ms, &in, &m->opt, NULL) != GP_OK)
+            ms = *m;
+    }
+    k.m = &ms;
+    k.valid = 0;
     nlopt_opt p1 = nlopt_create(NLOPT_LD_LBFGS, GP_REN_NX);
     if (p1) {
         phase1 pd = {&k, o->phase1_weight};
@@ -226,9 +243,15 @@ static gp_status local_run(const gp_ren_model *m, const double *x0, const gp_sol
     nlopt_set_xtol_rel(opt, o->xtol_rel);
     nlopt_set_maxeval(opt, (int)o->max_evaluations);
     double f = 0;
-    nlopt_result rc = k.cancel_requested ? NLOPT_FORCED_STOP : nlopt_optimize(opt, x, &f);
+    rc = k.cancel_requested ? NLOPT_FORCED_STOP : nlopt_optimize(opt, x, &f);
     for (int r = 0; r < o->restarts && rc > 0 && !k.cancel_requested; r++)
         rc = nlopt_optimize(opt, x, &f);
+    if (stage + 1 < stages) {
+        nlopt_remove_inequality_constraints(opt);
+    }
+    }
+    k.m = m;
+    k.valid = 0;
     memcpy(out->x0, x0, sizeof out->x0);
     memcpy(out->x, x, sizeof out->x);
     out->nlopt_code = (int)rc;

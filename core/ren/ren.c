@@ -52,7 +52,7 @@ void gp_ren_options_default(gp_ren_options *opt)
     opt->ks_rho = 50.0;
     opt->rfx_hc = 0.0;
     opt->rfx_to = 1.0;
-    opt->cop_within_foot = 1;
+    opt->cop_within_foot = 0;
 }
 
 const char *gp_ren_cgroup_name(gp_ren_cgroup g)
