@@ -21,7 +21,9 @@ static const struct flag {
 } FLAGS[] = {
     {"leg-length-m", "leg_length_m"},
     {"leg-length-cm", "leg_length_cm"},
+    {"leg-length-in", "leg_length_in"},
     {"body-mass-kg", "body_mass_kg"},
+    {"body-mass-lb", "body_mass_lb"},
     {"cadence-steps-per-min", "cadence_steps_per_min"},
     {"cadence-strides-per-s", "cadence_strides_per_s"},
     {"samples", "samples"},
@@ -49,7 +51,9 @@ static void usage(FILE *f)
             "\n"
             "  --leg-length-m M            leg length, ASIS to medial malleolus [m], 0.6..1.2\n"
             "  --leg-length-cm CM          the same in cm, 60..120\n"
+            "  --leg-length-in IN          the same in inches, 23.622..47.2441\n"
             "  --body-mass-kg KG           body mass [kg], 30..250\n"
+            "  --body-mass-lb LB           the same in pounds, 66.1387..551.156\n"
             "  --cadence-steps-per-min S   cadence [steps/min], 60..180\n"
             "  --cadence-strides-per-s S   cadence [strides/s], 0.5..1.5\n"
             "  --samples N                 points over the cycle, %d..%d (default 101)\n"
