@@ -111,6 +111,9 @@ struct gp_rec {
     unsigned nconns, nfree;
     pthread_mutex_t lock;
     pthread_cond_t idle;
+    /* One writer at a time inside the process: connections of one pool
+     * queue here instead of in SQLite's sleeping busy handler. */
+    pthread_mutex_t wlock;
 };
 
 static long long now_ms(void)
@@ -351,6 +354,7 @@ gp_rec_status gp_rec_open(const gp_rec_config *cfg, gp_rec **out, char *errbuf, 
     db->free_list = calloc(cfg->connections, sizeof *db->free_list);
     pthread_mutex_init(&db->lock, NULL);
     pthread_cond_init(&db->idle, NULL);
+    pthread_mutex_init(&db->wlock, NULL);
     if (db->conns == NULL || db->free_list == NULL) {
         gp_rec_close(db);
         snprintf(errbuf, errlen, "out of memory");
@@ -377,6 +381,7 @@ void gp_rec_close(gp_rec *db)
         conn_close(&db->conns[i]);
     pthread_cond_destroy(&db->idle);
     pthread_mutex_destroy(&db->lock);
+    pthread_mutex_destroy(&db->wlock);
     free(db->conns);
     free(db->free_list);
     free(db);
@@ -398,6 +403,19 @@ static void release(gp_rec *db, conn *c)
     db->free_list[db->nfree++] = c;
     pthread_cond_signal(&db->idle);
     pthread_mutex_unlock(&db->lock);
+}
+
+/** A connection for a write: in-process writers queue on wlock. */
+static conn *acquire_w(gp_rec *db)
+{
+    pthread_mutex_lock(&db->wlock);
+    return acquire(db);
+}
+
+static void release_w(gp_rec *db, conn *c)
+{
+    release(db, c);
+    pthread_mutex_unlock(&db->wlock);
 }
 
 static void done(sqlite3_stmt *st)
@@ -455,7 +473,7 @@ static void key_from_row(sqlite3_stmt *st, int off, gp_rec_key *k)
 
 gp_rec_status gp_rec_key_insert(gp_rec *db, const gp_rec_key *k, char *errbuf, size_t errlen)
 {
-    conn *c = acquire(db);
+    conn *c = acquire_w(db);
     sqlite3_stmt *st = c->st[S_KEY_INSERT];
     int rc = text(st, 1, k->id);
     if (rc == SQLITE_OK)
@@ -468,7 +486,7 @@ gp_rec_status gp_rec_key_insert(gp_rec *db, const gp_rec_key *k, char *errbuf, s
         rc = sqlite3_bind_int64(st, 5, k->created_ms);
     rc = rc == SQLITE_OK ? step_done(st) : (done(st), rc);
     gp_rec_status s = rc == SQLITE_OK ? GP_REC_OK : fail(errbuf, errlen, "cannot store the key", c->db, rc);
-    release(db, c);
+    release_w(db, c);
     return s;
 }
 
@@ -498,7 +516,7 @@ gp_rec_status gp_rec_key_get(gp_rec *db, const char *id, gp_rec_key *out, char *
 
 gp_rec_status gp_rec_key_revoke(gp_rec *db, const char *id, char *errbuf, size_t errlen)
 {
-    conn *c = acquire(db);
+    conn *c = acquire_w(db);
     sqlite3_stmt *st = c->st[S_KEY_REVOKE];
     int rc = text(st, 1, id);
     if (rc == SQLITE_OK)
@@ -509,7 +527,7 @@ gp_rec_status gp_rec_key_revoke(gp_rec *db, const char *id, char *errbuf, size_t
         s = fail(errbuf, errlen, "cannot revoke the key", c->db, rc);
     else if (sqlite3_changes(c->db) == 0)
         s = GP_REC_NOTFOUND;
-    release(db, c);
+    release_w(db, c);
     return s;
 }
 
@@ -589,10 +607,10 @@ gp_rec_status gp_rec_audit_add(gp_rec *db, const gp_rec_actor *who, const char *
                                const char *action, const char *outcome, long long record_id,
                                long long count, char *errbuf, size_t errlen)
 {
-    conn *c = acquire(db);
+    conn *c = acquire_w(db);
     int rc = audit_insert(c, who, patient_id, action, outcome, record_id, count);
     gp_rec_status s = rc == SQLITE_OK ? GP_REC_OK : fail(errbuf, errlen, "cannot write the audit log", c->db, rc);
-    release(db, c);
+    release_w(db, c);
     return s;
 }
 
@@ -605,7 +623,7 @@ gp_rec_status gp_rec_record_add(gp_rec *db, const gp_rec_actor *who, const gp_re
         snprintf(errbuf, errlen, "gp_rec_record_add: bad arguments");
         return GP_REC_ERROR;
     }
-    conn *c = acquire(db);
+    conn *c = acquire_w(db);
     long long t = now_ms(), id = 0;
     int rc = begin(c);
     if (rc == SQLITE_OK) {
@@ -633,7 +651,7 @@ gp_rec_status gp_rec_record_add(gp_rec *db, const gp_rec_actor *who, const gp_re
     gp_rec_status s = GP_REC_OK;
     if (rc != SQLITE_OK)
         s = fail(errbuf, errlen, "cannot store the record", c->db, rc);
-    release(db, c);
+    release_w(db, c);
     if (s == GP_REC_OK) {
         if (id_out != NULL)
             *id_out = id;
@@ -651,7 +669,7 @@ gp_rec_status gp_rec_record_list(gp_rec *db, const gp_rec_actor *who, const char
         snprintf(errbuf, errlen, "gp_rec_record_list: bad arguments");
         return GP_REC_ERROR;
     }
-    conn *c = acquire(db);
+    conn *c = acquire_w(db);
     /* One transaction: the rows go to the caller's buffer, then the audit
      * row with their count; if the audit row or the commit fails the
      * caller is told to discard what it was given (no audit, no data). */
@@ -698,7 +716,7 @@ gp_rec_status gp_rec_record_list(gp_rec *db, const gp_rec_actor *who, const char
     } else if (rc != SQLITE_OK) {
         s = fail(errbuf, errlen, "cannot list the records", c->db, rc);
     }
-    release(db, c);
+    release_w(db, c);
     return s;
 }
 
@@ -709,7 +727,7 @@ gp_rec_status gp_rec_record_erase(gp_rec *db, const gp_rec_actor *who, const cha
         snprintf(errbuf, errlen, "gp_rec_record_erase: bad arguments");
         return GP_REC_ERROR;
     }
-    conn *c = acquire(db);
+    conn *c = acquire_w(db);
     long long n = 0;
     int rc = begin(c);
     if (rc == SQLITE_OK) {
@@ -723,7 +741,7 @@ gp_rec_status gp_rec_record_erase(gp_rec *db, const gp_rec_actor *who, const cha
     }
     rc = commit_or_rollback(c, rc);
     gp_rec_status s = rc == SQLITE_OK ? GP_REC_OK : fail(errbuf, errlen, "cannot erase the records", c->db, rc);
-    release(db, c);
+    release_w(db, c);
     if (s == GP_REC_OK && deleted != NULL)
         *deleted = n;
     return s;
@@ -738,7 +756,7 @@ gp_rec_status gp_rec_audit_list(gp_rec *db, const gp_rec_actor *who, const char 
         snprintf(errbuf, errlen, "gp_rec_audit_list: bad arguments");
         return GP_REC_ERROR;
     }
-    conn *c = acquire(db);
+    conn *c = acquire_w(db);
     int rc = audit_insert(c, who, patient_id, "audit_read", "ok", 0, -1);
     if (rc == SQLITE_OK) {
         sqlite3_stmt *st = c->st[patient_id != NULL ? S_AUDIT_PATIENT : S_AUDIT_ALL];
@@ -768,6 +786,6 @@ gp_rec_status gp_rec_audit_list(gp_rec *db, const gp_rec_actor *who, const char 
         done(st);
     }
     gp_rec_status s = rc == SQLITE_OK ? GP_REC_OK : fail(errbuf, errlen, "cannot read the audit log", c->db, rc);
-    release(db, c);
+    release_w(db, c);
     return s;
 }

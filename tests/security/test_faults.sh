@@ -1,0 +1,180 @@
+#!/bin/sh
+# Faults, end to end (docs/security.md): kill -9 during write-heavy load,
+# a full disk under the databases, a corrupted cache at start, and a
+# records database that is never replaced. The real daemon on 127.0.0.1,
+# free ports, temporary files; every loop is bounded.
+here=$(dirname "$0")
+. "$here/../daemon/lib.sh"
+: "${GAITPREDICTD:?set GAITPREDICTD to the daemon binary}"
+GAITPREDICTD=$(cd "$(dirname "$GAITPREDICTD")" && pwd)/$(basename "$GAITPREDICTD") # nsenter changes directory
+
+JSON='Content-Type: application/json'
+RDB="$T/gaitpredict-records.sqlite"
+REC='"leg_length_cm":92,"body_mass_kg":72,"cadence_steps_per_min":110,"samples":5'
+
+# writer N COUNT TOKEN URL: POST records one after another; every 2xx id to $T/ack.N
+writer() {
+    n=$1 count=$2 tok=$3 url=$4
+    i=0 fails=0
+    : >"$T/ack.$n"
+    while [ $i -lt "$count" ] && [ $fails -lt 3 ]; do
+        out=$(curl -s --max-time 5 -w '\n%{http_code}' -H "Authorization: Bearer $tok" -H "$JSON" \
+            -d "{\"patient_id\":\"w$n\",\"clinician_id\":\"c$n\",$REC}" "$url/v1/records")
+        code=$(echo "$out" | tail -1)
+        if [ "$code" = 201 ]; then
+            echo "$out" | sed -n 's/^{"record":{"id":\([0-9]*\),.*/\1/p' >>"$T/ack.$n"
+        else
+            fails=$((fails + 1))
+        fi
+        i=$((i + 1))
+    done
+}
+
+t_kill9_during_writes() {
+    start_daemon || return 1
+    TOK=$("$GAITPREDICTD" keys create --role records --db "$DB" 2>/dev/null) || return 1
+    pids=""
+    for n in 1 2 3 4; do
+        writer $n 2000 "$TOK" "http://127.0.0.1:$PORT" &
+        pids="$pids $!"
+    done
+    sleep 3
+    kill -KILL "$PID"
+    wait "$PID" 2>/dev/null
+    PID=""
+    for p in $pids; do wait "$p"; done
+    cat "$T"/ack.* | sort -n >"$T/acked"
+    acked=$(wc -l <"$T/acked")
+    [ "$acked" -ge 20 ] || { echo "only $acked records acknowledged before the kill"; return 1; }
+    ic=$(sqlite3 "$RDB" 'PRAGMA integrity_check')
+    [ "$ic" = ok ] || { echo "integrity_check: $ic"; return 1; }
+    sqlite3 "$RDB" 'SELECT id FROM records' | sort -n >"$T/stored"
+    missing=$(comm -23 "$T/acked" "$T/stored" | wc -l)
+    echo "acknowledged $acked, stored $(wc -l <"$T/stored"), missing $missing"
+    [ "$missing" -eq 0 ] || return 1
+    # and the daemon starts again on it, serving the same records
+    start_daemon || return 1
+    http GET "/v1/records?patient_id=w1&limit=500" -H "Authorization: Bearer $TOK" && status_is 200 || return 1
+    [ "$(sqlite3 "$RDB" 'PRAGMA quick_check')" = ok ] && stop_daemon
+}
+
+t_corrupted_cache_moved_aside() {
+    start_daemon || return 1
+    for c in 100 101 102 103 104 105; do
+        http GET "/v1/predictions?leg_length_cm=90&body_mass_kg=70&cadence_steps_per_min=$c" || return 1
+    done
+    stop_daemon || return 1
+    [ "$(sqlite3 "$DB" 'SELECT count(*) FROM cache')" -ge 6 ] || return 1
+    # scribble over the second page (a b-tree page): header intact, content not
+    head -c 4096 /dev/urandom | dd of="$DB" bs=4096 seek=1 conv=notrunc 2>/dev/null
+    start_daemon || return 1
+    grep -q 'event=cache_corrupt action=moved_aside moved_to=.*cache.sqlite.corrupt-' "$LOG" || { cat "$LOG"; return 1; }
+    ls "$T"/cache.sqlite.corrupt-* >/dev/null || return 1
+    http GET '/v1/predictions?leg_length_cm=90&body_mass_kg=70&cadence_steps_per_min=100' &&
+        status_is 200 && [ "$(header X-Cache)" = miss ] || return 1
+    http GET /v1/health && body_has '"status":"ok"' && stop_daemon || return 1
+    [ "$(sqlite3 "$DB" 'PRAGMA integrity_check')" = ok ]
+}
+
+t_records_never_replaced() {
+    # garbage where the records database should be
+    printf 'patient records of another system\n' >"$T/r1.sqlite"
+    sum=$(cksum <"$T/r1.sqlite")
+    "$GAITPREDICTD" --port 0 --db "$T/c1.sqlite" --records-db "$T/r1.sqlite" 2>"$T/err" && return 1
+    grep -q 'not an SQLite database: refusing to use or replace it' "$T/err" &&
+        [ "$(cksum <"$T/r1.sqlite")" = "$sum" ] || { cat "$T/err"; return 1; }
+    # a records database with a damaged page
+    cp "$RDB" "$T/r2.sqlite"
+    sqlite3 "$T/r2.sqlite" 'PRAGMA wal_checkpoint(TRUNCATE)' >/dev/null
+    head -c 4096 /dev/urandom | dd of="$T/r2.sqlite" bs=4096 seek=2 conv=notrunc 2>/dev/null
+    sum=$(cksum <"$T/r2.sqlite")
+    "$GAITPREDICTD" --port 0 --db "$T/c2.sqlite" --records-db "$T/r2.sqlite" 2>"$T/err" && return 1
+    grep -q 'never replaced\|cannot read the records database\|refusing' "$T/err" &&
+        [ "$(cksum <"$T/r2.sqlite")" = "$sum" ] || { cat "$T/err"; return 1; }
+    # another application's database, and a cache given as the records database
+    sqlite3 "$T/r3.sqlite" 'CREATE TABLE patients(x); INSERT INTO patients VALUES (1)'
+    "$GAITPREDICTD" --port 0 --db "$T/c3.sqlite" --records-db "$T/r3.sqlite" 2>"$T/err" && return 1
+    grep -q 'is not a gaitpredict records database' "$T/err" &&
+        [ "$(sqlite3 "$T/r3.sqlite" 'SELECT count(*) FROM patients')" = 1 ] || return 1
+    "$GAITPREDICTD" --port 0 --db "$T/c4.sqlite" --records-db "$DB" 2>"$T/err" && return 1
+    grep -q 'is not a gaitpredict records database' "$T/err" || return 1
+    # and the records database given as the cache is refused, not moved aside
+    "$GAITPREDICTD" --port 0 --db "$RDB" --records-db "$T/r5.sqlite" 2>"$T/err" && return 1
+    grep -q 'is the records database, not a cache' "$T/err" && [ -f "$RDB" ] &&
+        [ "$(sqlite3 "$RDB" 'PRAGMA quick_check')" = ok ]
+}
+
+# The databases on a 3 MiB tmpfs in a mount namespace of the daemon's own.
+t_disk_full() {
+    if [ "$(id -u)" -ne 0 ] || ! unshare -m true 2>/dev/null; then
+        echo "skipped: needs root and unshare -m (mount namespaces)"
+        return 0
+    fi
+    F="$T/full"
+    mkdir -p "$F"
+    RUN=$((RUN + 1))
+    LOG="$T/daemon.$RUN.log"
+    unshare -m --propagation private sh -c \
+        'mount -t tmpfs -o size=3m gp-full "$1" && exec "$2" --bind 127.0.0.1 --port 0 --threads 2 --db "$1/cache.sqlite" --cache-max-rows 0' \
+        sh "$F" "$GAITPREDICTD" 2>"$LOG" &
+    PID=$!
+    i=0
+    while [ $i -lt 100 ] && ! grep -q event=listening "$LOG"; do sleep 0.05; i=$((i + 1)); done
+    PORT=$(sed -n 's/.*event=listening.* port=\([0-9][0-9]*\).*/\1/p' "$LOG")
+    [ -n "$PORT" ] || { cat "$LOG"; return 1; }
+    ns() { nsenter -t "$PID" -m "$@"; }
+    TOK=$(ns "$GAITPREDICTD" keys create --role records --db "$F/cache.sqlite" 2>/dev/null) || return 1
+    A=$(ns "$GAITPREDICTD" keys create --role admin --db "$F/cache.sqlite" 2>/dev/null) || return 1
+    : >"$T/full.acked"
+    post() {
+        http POST /v1/records -H "Authorization: Bearer $TOK" -H "$JSON" \
+            -d "{\"patient_id\":\"$1\",\"clinician_id\":\"c\",$REC}"
+        [ "$STATUS" = 201 ] && sed -n 's/^{"record":{"id":\([0-9]*\),.*/\1/p' "$T/body" >>"$T/full.acked"
+        return 0
+    }
+    post before-full
+    status_is 201 || return 1
+    # fill the disk
+    ns dd if=/dev/zero of="$F/filler" bs=64k 2>/dev/null
+    i=0
+    while [ $i -lt 400 ]; do
+        post during-full
+        [ "$STATUS" = 201 ] || break
+        i=$((i + 1))
+    done
+    status_is 507 && body_has '"code":"insufficient_storage"' || return 1
+    grep -q 'event=records_error op=create kind=full' "$LOG" || return 1
+    # predictions are still served (uncached), health answers
+    i=0
+    while [ $i -lt 5 ]; do
+        http GET "/v1/predictions?leg_length_cm=91&body_mass_kg=70&cadence_steps_per_min=$((120 + i))"
+        status_is 200 || return 1
+        i=$((i + 1))
+    done
+    http GET /v1/health && status_is 200 || return 1
+    # nothing corrupted
+    ic=$(ns sqlite3 "$F/gaitpredict-records.sqlite" 'PRAGMA integrity_check')
+    [ "$ic" = ok ] || { echo "records integrity_check on a full disk: $ic"; return 1; }
+    # space returns: writing resumes, every acknowledged record is there
+    ns rm -f "$F/filler"
+    post after-full
+    status_is 201 || return 1
+    http GET "/v1/records?patient_id=after-full" -H "Authorization: Bearer $TOK" && status_is 200 &&
+        body_has '"id":' || return 1
+    ns sqlite3 "$F/gaitpredict-records.sqlite" 'SELECT id FROM records' | sort -n >"$T/full.stored"
+    sort -n "$T/full.acked" >"$T/full.acked.s"
+    [ "$(comm -23 "$T/full.acked.s" "$T/full.stored" | wc -l)" -eq 0 ] || return 1
+    [ "$(ns sqlite3 "$F/gaitpredict-records.sqlite" 'PRAGMA integrity_check')" = ok ] || return 1
+    echo "acknowledged $(wc -l <"$T/full.acked") records around the full disk; all present"
+    stop_daemon
+}
+
+for c in curl sqlite3; do
+    command -v $c >/dev/null || { echo "needs $c (deploy/install-deps)"; FAILED=1; finish; }
+done
+
+check kill9_during_writes_integrity_and_acked_present t_kill9_during_writes
+check corrupted_cache_moved_aside_and_rebuilt t_corrupted_cache_moved_aside
+check records_database_never_replaced t_records_never_replaced
+check disk_full_507_predictions_served_resumes t_disk_full
+finish
