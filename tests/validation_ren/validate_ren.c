@@ -1,0 +1,325 @@
+/**
+ * @file validate_ren.c
+ * @brief `make validate-ren`: the Ren (2007) predictor for the paper's case
+ *        (families of local minima and the chosen cycle, written as CSV) and
+ *        for the Fukuchi 2018 WBDS conditions, whose Ren inputs come from
+ *        meta.json (treadmill speed, stride time from cadence, stature,
+ *        mass) and from the measured GRF (double stance); writes a
+ *        generated markdown report with rRMSE and rho (gp_stats.h).
+ *
+ * Usage: validate_ren --data DIR --out FILE.md [--csv FILE.csv]
+ *                     [--starts N] [--paper-starts N] [--evals N]
+ * Deterministic: seeded PRNG, no dates or timings in the output.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../validation/csv.h"
+#include "gp_ren.h"
+#include "gp_solve.h"
+#include "gp_stats.h"
+#include "gp_units.h"
+
+#define NPTS 101
+#define LOADED_N_PER_KG 0.2 /* the threshold meta.json uses for toe off */
+
+typedef struct condition {
+    char file[256];
+    double speed, period, height, mass;
+    int female;
+    double ds_s;          /* double stance from the GRF */
+    size_t ds_points;     /* points (of 100) with both feet loaded */
+    double hip[NPTS], knee[NPTS], ankle[NPTS], vgrf[NPTS], apgrf[NPTS];
+} condition;
+
+static double deg(double r) { return gp_rad_to_deg(r); }
+
+/* periodic linear resampling of n model samples to 101 points over 0..100 % */
+static void resample(const double *y, size_t n, double *out)
+{
+    for (int i = 0; i < NPTS; i++) {
+        const double u = (double)i / 100.0 * (double)n;
+        size_t k = (size_t)floor(u);
+        const double f = u - (double)k;
+        k %= n;
+        out[i] = (1 - f) * y[k] + f * y[(k + 1) % n];
+    }
+}
+
+static int solve_case(const gp_ren_input *in, int female, size_t starts, unsigned evals,
+                      gp_ren_model *m, gp_solve_result *r)
+{
+    gp_ren_options ro;
+    gp_ren_options_default(&ro);
+    ro.sex = female ? GP_DELEVA_FEMALE : GP_DELEVA_MALE;
+    gp_field_error fe;
+    if (gp_ren_model_init(m, in, &ro, &fe) != GP_OK) {
+        fprintf(stderr, "validate_ren: bad input %s = %g\n", fe.field, fe.value);
+        return -1;
+    }
+    gp_solve_options so;
+    gp_solve_options_default(&so);
+    so.starts = starts;
+    so.max_evaluations = evals;
+    return gp_solve_ren(m, &so, r) == GP_OK ? 0 : -1;
+}
+
+static int load_condition(const char *dir, const vd_json *c, condition *out, char *err)
+{
+    const vd_json *file = vd_json_get(c, "file"), *sp = vd_json_get(c, "treadmill_speed_m_s"),
+                  *st = vd_json_get(c, "stride_time_s_from_cadence"),
+                  *an = vd_json_get(c, "subject_anthropometrics");
+    const vd_json *h = vd_json_get(an, "height_m"), *ms = vd_json_get(an, "body_mass_kg"),
+                  *sex = vd_json_get(an, "sex");
+    if (!file || file->type != VD_JSON_STRING || !sp || !st || !h || !ms) {
+        vd_errorf(err, VD_ERR_LEN, "meta.json: a condition lacks file/speed/stride time/anthropometrics");
+        return -1;
+    }
+    memset(out, 0, sizeof *out);
+    snprintf(out->file, sizeof out->file, "%s", file->string);
+    out->speed = sp->number;
+    out->period = st->number;
+    out->height = h->number;
+    out->mass = ms->number;
+    out->female = sex && sex->type == VD_JSON_STRING && sex->string[0] == 'F';
+    char path[1024];
+    snprintf(path, sizeof path, "%s/%s", dir, file->string);
+    vd_table t;
+    if (vd_table_read(path, &t, err, VD_ERR_LEN) != 0)
+        return -1;
+    double *buf = malloc(sizeof(double) * t.nrows * 2);
+    int rc = -1;
+    if (!buf || t.nrows != NPTS)
+        goto done;
+    double *lv = buf, *rv = buf + t.nrows;
+    if (vd_table_numeric(&t, "right_hip_flexion_deg", out->hip, err, VD_ERR_LEN) ||
+        vd_table_numeric(&t, "right_knee_flexion_deg", out->knee, err, VD_ERR_LEN) ||
+        vd_table_numeric(&t, "right_ankle_dorsiflexion_deg", out->ankle, err, VD_ERR_LEN) ||
+        vd_table_numeric(&t, "right_grf_vertical_BW", out->vgrf, err, VD_ERR_LEN) ||
+        vd_table_numeric(&t, "right_grf_anterior_BW", out->apgrf, err, VD_ERR_LEN) ||
+        vd_table_numeric(&t, "right_grf_vertical_N_per_kg", rv, err, VD_ERR_LEN) ||
+        vd_table_numeric(&t, "left_grf_vertical_N_per_kg", lv, err, VD_ERR_LEN))
+        goto done;
+    /* both feet loaded: the left series is in the left's own cycle, so the
+     * left foot at right-cycle point i is its point i + 50 (symmetry) */
+    size_t both = 0;
+    for (size_t i = 0; i < 100; i++) {
+        const double l = lv[(i + 50) % 100], r = rv[i];
+        if (isfinite(l) && isfinite(r) && l > LOADED_N_PER_KG && r > LOADED_N_PER_KG)
+            both++;
+    }
+    out->ds_points = both;
+    out->ds_s = 0.5 * (double)both / 100.0 * out->period; /* two intervals per cycle */
+    rc = 0;
+done:
+    free(buf);
+    vd_table_free(&t);
+    return rc;
+}
+
+static void families_md(FILE *f, const gp_solve_result *r)
+{
+    fprintf(f, "| family | members | lowest energy [J] | highest [J] | swing knee peak [deg] | "
+               "stance knee min [deg] | ankle min [deg] | trunk range [deg] |\n");
+    fprintf(f, "| --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    for (size_t i = 0; i < r->n_families; i++) {
+        const gp_solve_family *F = &r->families[i];
+        fprintf(f, "| %zu | %zu | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f |\n", i + 1, F->members,
+                F->energy_min_J, F->energy_max_J, deg(F->swing_knee_peak_rad),
+                deg(F->stance_knee_min_rad), deg(F->ankle_min_rad), deg(F->trunk_range_rad));
+    }
+    size_t infeasible = 0;
+    for (size_t i = 0; i < r->n_starts; i++)
+        infeasible += r->starts[i].feasible ? 0u : 1u;
+    fprintf(f, "\n%zu start(s), %zu ended infeasible (max scaled violation above 1e-3) or "
+               "without convergence.\n\n", r->n_starts, infeasible);
+    fprintf(f, "| start | energy [J] | exact | max violation | NLopt code | evaluations | family |\n");
+    fprintf(f, "| --- | --- | --- | --- | --- | --- | --- |\n");
+    for (size_t i = 0; i < r->n_starts; i++) {
+        const gp_solve_start *s = &r->starts[i];
+        char fam[32];
+        if (s->family == SIZE_MAX)
+            snprintf(fam, sizeof fam, "-");
+        else
+            snprintf(fam, sizeof fam, "%zu", s->family + 1);
+        fprintf(f, "| %zu | %.1f | %.1f | %.4f | %d | %u | %s |\n", i, s->energy_J, s->energy_exact_J,
+                s->max_violation, s->nlopt_code, s->evaluations, fam);
+    }
+    fprintf(f, "\n");
+}
+
+static void agreement_row(FILE *f, const char *name, const char *unit, const double *pred,
+                          const double *meas)
+{
+    gp_agreement a;
+    if (gp_agreement_compute(pred, meas, NPTS, &a) != GP_OK) {
+        fprintf(f, "| %s | - | - | - | - |\n", name);
+        return;
+    }
+    fprintf(f, "| %s | %.2f %s | %.1f %% | %.1f %% | %.2f |\n", name, a.rmse, unit, 100 * a.rrmse,
+            100 * a.rrmse_offset_removed, a.rho);
+}
+
+int main(int argc, char **argv)
+{
+    const char *dir = NULL, *out = NULL, *csv = "docs/ren-paper-case.csv";
+    size_t starts = 4, paper_starts = 8;
+    unsigned evals = 1200;
+    for (int i = 1; i + 1 < argc; i += 2) {
+        if (!strcmp(argv[i], "--data"))
+            dir = argv[i + 1];
+        else if (!strcmp(argv[i], "--out"))
+            out = argv[i + 1];
+        else if (!strcmp(argv[i], "--csv"))
+            csv = argv[i + 1];
+        else if (!strcmp(argv[i], "--starts"))
+            starts = (size_t)atoi(argv[i + 1]);
+        else if (!strcmp(argv[i], "--paper-starts"))
+            paper_starts = (size_t)atoi(argv[i + 1]);
+        else if (!strcmp(argv[i], "--evals"))
+            evals = (unsigned)atoi(argv[i + 1]);
+    }
+    if (!dir || !out) {
+        fprintf(stderr, "usage: validate_ren --data DIR --out FILE.md [--csv FILE] [--starts N] "
+                        "[--paper-starts N] [--evals N]\n");
+        return 2;
+    }
+    char err[VD_ERR_LEN], path[1024];
+    snprintf(path, sizeof path, "%s/meta.json", dir);
+    vd_json meta;
+    if (vd_json_read(path, &meta, NULL, err, sizeof err) != 0) {
+        fprintf(stderr, "validate_ren: %s\n", err);
+        return 1;
+    }
+    const vd_json *conds = vd_json_get(&meta, "conditions");
+    if (!conds || conds->type != VD_JSON_ARRAY) {
+        fprintf(stderr, "validate_ren: meta.json has no conditions\n");
+        return 1;
+    }
+    FILE *f = fopen(out, "w");
+    if (!f) {
+        perror(out);
+        return 1;
+    }
+    fprintf(f, "# Validation of the Ren (2007) predictor\n\n");
+    fprintf(f, "Generated by `make validate-ren` (tests/validation_ren/validate_ren.c); do not edit. "
+               "Model and decisions: [ren.md](ren.md). Default model and solver options; multistart "
+               "seed 1, at most %u evaluations per start.\n\n", evals);
+
+    /* ---- the paper's case ---- */
+    const gp_ren_input paper = {1.5, 1.0, 0.18, 101.7, 1.78};
+    gp_ren_model m;
+    gp_solve_result r;
+    fprintf(stderr, "validate_ren: paper case, %zu starts\n", paper_starts);
+    if (solve_case(&paper, 0, paper_starts, evals, &m, &r) != 0)
+        return 1;
+    fprintf(f, "## The paper's case\n\n");
+    fprintf(f, "Inputs: 1.5 m/s, period 1.0 s, double stance 0.18 s, 101.7 kg, 1.78 m (male). "
+               "Ren et al. report four families: 510.50 J (stiff knee), 419.39 J (inadequate stance "
+               "knee extension), 383.17 J (excessive plantar flexion), 285.22 J (normal-looking, "
+               "the lowest). Found here (%zu starts from upright standing, a0 within +/-0.15 rad):\n\n",
+            paper_starts);
+    families_md(f, &r);
+    if (r.best != SIZE_MAX) {
+        const gp_solve_start *b = &r.starts[r.best];
+        fprintf(f, "Chosen (lowest-energy feasible): %.1f J smoothed, %.1f J exact. Its cycle "
+                   "(trunk, hip, knee, ankle angles, GRFs and joint moments of both sides) is in "
+                   "`%s`.\n\n", b->energy_J, b->energy_exact_J, csv);
+        gp_ren_sample *s = calloc(m.opt.samples, sizeof *s);
+        FILE *c = s ? fopen(csv, "w") : NULL;
+        if (c) {
+            gp_ren_trajectory(&m, b->x, s, m.opt.samples, NULL);
+            fprintf(c, "cycle_pct,trunk_lean_deg,hip_flexion_r_deg,knee_flexion_r_deg,ankle_dorsiflexion_r_deg,"
+                       "hip_flexion_l_deg,knee_flexion_l_deg,ankle_dorsiflexion_l_deg,"
+                       "grf_x_r_BW,grf_y_r_BW,grf_x_l_BW,grf_y_l_BW,"
+                       "hip_extensor_r_Nm,knee_extensor_r_Nm,ankle_plantarflexor_r_Nm,"
+                       "hip_extensor_l_Nm,knee_extensor_l_Nm,ankle_plantarflexor_l_Nm\n");
+            const double M = paper.body_mass_kg;
+            for (size_t i = 0; i < m.opt.samples; i++) {
+                const gp_ren_sample *q = &s[i];
+                fprintf(c, "%.2f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%.4f,%.4f,%.2f,%.2f,%.2f,%.2f,%.2f,%.2f\n",
+                        100 * q->cycle, deg(q->trunk_lean_rad), deg(q->hip_flexion_rad[0]),
+                        deg(q->knee_flexion_rad[0]), deg(q->ankle_dorsiflexion_rad[0]),
+                        deg(q->hip_flexion_rad[1]), deg(q->knee_flexion_rad[1]),
+                        deg(q->ankle_dorsiflexion_rad[1]), gp_force_to_bw(q->grf_x_N[0], M),
+                        gp_force_to_bw(q->grf_y_N[0], M), gp_force_to_bw(q->grf_x_N[1], M),
+                        gp_force_to_bw(q->grf_y_N[1], M), q->hip_extensor_Nm[0], q->knee_extensor_Nm[0],
+                        q->ankle_plantarflexor_Nm[0], q->hip_extensor_Nm[1], q->knee_extensor_Nm[1],
+                        q->ankle_plantarflexor_Nm[1]);
+            }
+            fclose(c);
+        }
+        free(s);
+    } else {
+        fprintf(f, "No feasible solution within the budget.\n\n");
+    }
+    gp_solve_result_free(&r);
+
+    /* ---- measured walking ---- */
+    fprintf(f, "## Fukuchi 2018 WBDS, treadmill, per-condition mean cycles\n\n");
+    fprintf(f, "Ren inputs per condition: speed = treadmill speed, period = stride time from "
+               "cadence (meta.json), stature and mass (subjects' anthropometrics), sex for de Leva's "
+               "table; double stance = half the fraction of the right-foot cycle (100 points) in "
+               "which both feet carry more than %.1f N/kg vertically (the left series is in the "
+               "left's own cycle, so it is shifted by 50 points, assuming symmetry), times the "
+               "period. Compared: right hip, knee and ankle angles (the model's hip is thigh vs "
+               "HAT, Visual3D's thigh vs pelvis; the ankle zero differs by segment definitions, "
+               "hence the offset-removed column), right vertical and AP GRF in body weights. "
+               "rRMSE = RMSE / measured range (gp_stats.h).\n\n", LOADED_N_PER_KG);
+    for (size_t ci = 0; ci < conds->count; ci++) {
+        condition cd;
+        if (load_condition(dir, &conds->items[ci], &cd, err) != 0) {
+            fprintf(stderr, "validate_ren: %s\n", err);
+            return 1;
+        }
+        const gp_ren_input in = {cd.speed, cd.period, cd.ds_s, cd.mass, cd.height};
+        fprintf(stderr, "validate_ren: %s, %zu starts\n", cd.file, starts);
+        if (solve_case(&in, cd.female, starts, evals, &m, &r) != 0)
+            return 1;
+        fprintf(f, "### %s\n\n", cd.file);
+        fprintf(f, "Inputs: %.2f m/s, period %.3f s, double stance %.3f s (%zu of 100 points "
+                   "both feet loaded), %.1f kg, %.3f m, %s.\n\n",
+                cd.speed, cd.period, cd.ds_s, cd.ds_points, cd.mass, cd.height,
+                cd.female ? "female" : "male");
+        families_md(f, &r);
+        if (r.best == SIZE_MAX) {
+            fprintf(f, "No feasible solution: no comparison.\n\n");
+            gp_solve_result_free(&r);
+            continue;
+        }
+        const size_t n = m.opt.samples;
+        gp_ren_sample *s = calloc(n, sizeof *s);
+        double *y = malloc(sizeof(double) * n * 5);
+        if (!s || !y)
+            return 1;
+        gp_ren_trajectory(&m, r.starts[r.best].x, s, n, NULL);
+        double p[5][NPTS];
+        for (size_t i = 0; i < n; i++) {
+            y[0 * n + i] = deg(s[i].hip_flexion_rad[0]);
+            y[1 * n + i] = deg(s[i].knee_flexion_rad[0]);
+            y[2 * n + i] = deg(s[i].ankle_dorsiflexion_rad[0]);
+            y[3 * n + i] = gp_force_to_bw(s[i].grf_y_N[0], cd.mass);
+            y[4 * n + i] = gp_force_to_bw(s[i].grf_x_N[0], cd.mass);
+        }
+        for (int k = 0; k < 5; k++)
+            resample(y + (size_t)k * n, n, p[k]);
+        fprintf(f, "Chosen solution %.1f J. Agreement with the measured mean cycle:\n\n",
+                r.starts[r.best].energy_J);
+        fprintf(f, "| quantity | RMSE | rRMSE | rRMSE, offset removed | rho |\n");
+        fprintf(f, "| --- | --- | --- | --- | --- |\n");
+        agreement_row(f, "hip flexion", "deg", p[0], cd.hip);
+        agreement_row(f, "knee flexion", "deg", p[1], cd.knee);
+        agreement_row(f, "ankle dorsiflexion", "deg", p[2], cd.ankle);
+        agreement_row(f, "vertical GRF", "BW", p[3], cd.vgrf);
+        agreement_row(f, "AP GRF", "BW", p[4], cd.apgrf);
+        fprintf(f, "\n");
+        free(s);
+        free(y);
+        gp_solve_result_free(&r);
+    }
+    vd_json_free(&meta);
+    fclose(f);
+    return 0;
+}
