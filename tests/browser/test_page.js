@@ -419,8 +419,16 @@ async function main() {
     });
   } finally {
     await ctx.close().catch(() => {});
-    daemon.child.kill('SIGTERM');
-    await new Promise((r) => { daemon.child.once('exit', r); setTimeout(r, 5000); });
+    await check('daemon_stops_cleanly', async () => {
+      const code = await new Promise((r) => {
+        daemon.child.removeAllListeners('exit');
+        daemon.child.once('exit', (c) => r(c));
+        daemon.child.kill('SIGTERM');
+        setTimeout(() => r('timeout'), 10000);
+      });
+      assert(code === 0, 'daemon exit ' + code + '\n' + daemon.log().slice(-2000));
+      assert(!/Sanitizer|runtime error/.test(daemon.log()), daemon.log().slice(-2000));
+    });
     fs.rmSync(tmp, { recursive: true, force: true });
   }
 }
