@@ -97,13 +97,13 @@ static char *read_pem(const char *what, const char *path, size_t *len, int secre
     }
     size_t n = fread(buf, 1, PEM_MAX + 1, f);
     fclose(f);
+    buf[n <= PEM_MAX ? n : PEM_MAX] = '\0'; /* before any string function */
     if (n == 0 || n > PEM_MAX || strstr(buf, "-----BEGIN") == NULL) {
         sodium_free(buf);
         fprintf(stderr, "gaitpredictd: the TLS %s %s is not a PEM file (or is over 1 MiB)\n",
                 what, path);
         return NULL;
     }
-    buf[n] = '\0';
     *len = n;
     return buf;
 }

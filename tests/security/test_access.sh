@@ -205,20 +205,20 @@ t_header_cap() {
 }
 t_rate_limit() {
     stop_daemon || return 1
-    start_daemon --rate-limit-per-s 5 --rate-limit-burst 5 || return 1
+    # 1 a second, bursts of 3: of 12 quick calls (even under ASan) most are refused
+    start_daemon --rate-limit-per-s 1 --rate-limit-burst 3 || return 1
     n429=0
     n200=0
     i=0
     while [ $i -lt 12 ]; do
         call "$P_TOK" GET "/v1/predictions?$Q"
         case $STATUS in
-        429) n429=$((n429 + 1)); ra=$(header Retry-After) ;;
+        429) n429=$((n429 + 1)); ra=$(header Retry-After); body_has '"code":"rate_limited"' || return 1 ;;
         200) n200=$((n200 + 1)) ;;
         esac
         i=$((i + 1))
     done
-    [ "$n429" -ge 5 ] && [ "$n200" -ge 5 ] && [ "${ra:-0}" -ge 1 ] || { echo "200: $n200 429: $n429 Retry-After: ${ra:-}"; return 1; }
-    body_has '"code":"rate_limited"' || return 1
+    [ "$n429" -ge 5 ] && [ "$n200" -ge 3 ] && [ "${ra:-0}" -ge 1 ] || { echo "200: $n200 429: $n429 Retry-After: ${ra:-}"; return 1; }
     # another client (key) has its own bucket; health is never limited
     call "$R_TOK" GET "/v1/predictions?$Q" && status_is 200 || return 1
     i=0

@@ -1,0 +1,240 @@
+/**
+ * @file test_records.c
+ * @brief The records database (gp_records.h): keys, records with their audit
+ *        rows in one transaction, erasure, the append-only audit log,
+ *        refusal of files it must not use, and the cache start-up check.
+ */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <sqlite3.h>
+
+#include "gp_records.h"
+
+typedef struct fixture {
+    char dir[64];
+    char path[128];
+} fixture;
+
+static int setup(void **state)
+{
+    fixture *f = calloc(1, sizeof *f);
+    assert_non_null(f);
+    snprintf(f->dir, sizeof f->dir, "/tmp/gp_rec_test.XXXXXX");
+    assert_non_null(mkdtemp(f->dir));
+    snprintf(f->path, sizeof f->path, "%s/records.sqlite", f->dir);
+    *state = f;
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    fixture *f = *state;
+    char cmd[256];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", f->dir);
+    assert_int_equal(system(cmd), 0);
+    free(f);
+    return 0;
+}
+
+static gp_rec *open_db(const char *path)
+{
+    gp_rec_config c = {.path = path, .connections = 2, .busy_timeout_ms = 1000, .check = 1};
+    gp_rec *db = NULL;
+    char err[512];
+    assert_int_equal(gp_rec_open(&c, &db, err, sizeof err), GP_REC_OK);
+    return db;
+}
+
+static int count_rows(void *ctx, const gp_rec_row *row)
+{
+    int *n = ctx;
+    assert_non_null(row->body);
+    (*n)++;
+    return 0;
+}
+
+static int count_audit(void *ctx, const gp_rec_audit_row *a)
+{
+    int *n = ctx;
+    assert_non_null(a->action);
+    (*n)++;
+    return 0;
+}
+
+static const gp_rec_actor WHO = {.key_id = "0123456789abcdef", .clinician_id = "dr.x"};
+
+static void add(gp_rec *db, const char *patient, gp_rec_status want)
+{
+    gp_rec_new r = {.patient_id = patient, .model_version = "1.0.0",
+                    .inputs_json = "{\"body_mass_kg\":70}", .body = "{\"cached\":false}",
+                    .body_len = 16};
+    long long id = 0;
+    char err[512];
+    assert_int_equal(gp_rec_record_add(db, &WHO, &r, &id, NULL, err, sizeof err), want);
+    if (want == GP_REC_OK)
+        assert_true(id > 0);
+}
+
+static void test_keys(void **state)
+{
+    fixture *f = *state;
+    gp_rec *db = open_db(f->path);
+    gp_rec_key k = {.id = "00112233aabbccdd", .role = "records", .label = "x", .created_ms = 1};
+    memset(k.hash, 7, sizeof k.hash);
+    char err[512];
+    assert_int_equal(gp_rec_key_insert(db, &k, err, sizeof err), GP_REC_OK);
+    assert_int_not_equal(gp_rec_key_insert(db, &k, err, sizeof err), GP_REC_OK); /* same id */
+    gp_rec_key got;
+    assert_int_equal(gp_rec_key_get(db, "00112233aabbccdd", &got, err, sizeof err), GP_REC_OK);
+    assert_string_equal(got.role, "records");
+    assert_memory_equal(got.hash, k.hash, sizeof k.hash);
+    assert_int_equal(got.revoked_ms, 0);
+    assert_int_equal(gp_rec_key_get(db, "ffffffffffffffff", &got, err, sizeof err),
+                     GP_REC_NOTFOUND);
+    long long n = -1;
+    assert_int_equal(gp_rec_key_count_active(db, &n, err, sizeof err), GP_REC_OK);
+    assert_int_equal(n, 1);
+    assert_int_equal(gp_rec_key_revoke(db, "00112233aabbccdd", err, sizeof err), GP_REC_OK);
+    assert_int_equal(gp_rec_key_revoke(db, "00112233aabbccdd", err, sizeof err), GP_REC_NOTFOUND);
+    assert_int_equal(gp_rec_key_get(db, "00112233aabbccdd", &got, err, sizeof err), GP_REC_OK);
+    assert_true(got.revoked_ms > 0);
+    assert_int_equal(gp_rec_key_count_active(db, &n, err, sizeof err), GP_REC_OK);
+    assert_int_equal(n, 0);
+    /* only the three roles */
+    gp_rec_key bad = k;
+    snprintf(bad.id, sizeof bad.id, "aaaaaaaaaaaaaaaa");
+    snprintf(bad.role, sizeof bad.role, "root");
+    assert_int_not_equal(gp_rec_key_insert(db, &bad, err, sizeof err), GP_REC_OK);
+    gp_rec_close(db);
+}
+
+static void test_records_audit_erase(void **state)
+{
+    fixture *f = *state;
+    gp_rec *db = open_db(f->path);
+    char err[512];
+    for (int i = 0; i < 3; i++)
+        add(db, "P1", GP_REC_OK);
+    add(db, "P2", GP_REC_OK);
+    add(db, "bad id with spaces", GP_REC_ERROR);
+    int n = 0;
+    assert_int_equal(gp_rec_record_list(db, &WHO, "P1", 0, 100, count_rows, &n, err, sizeof err),
+                     GP_REC_OK);
+    assert_int_equal(n, 3);
+    n = 0;
+    assert_int_equal(gp_rec_record_list(db, &WHO, "P1", 0, 2, count_rows, &n, err, sizeof err),
+                     GP_REC_OK);
+    assert_int_equal(n, 2);
+    long long del = 0;
+    assert_int_equal(gp_rec_record_erase(db, &WHO, "P1", &del, err, sizeof err), GP_REC_OK);
+    assert_int_equal(del, 3);
+    n = 0;
+    assert_int_equal(gp_rec_record_list(db, &WHO, "P1", 0, 100, count_rows, &n, err, sizeof err),
+                     GP_REC_OK);
+    assert_int_equal(n, 0);
+    /* 3 creates + 3 lists + 1 erase for P1, and the read itself */
+    n = 0;
+    assert_int_equal(gp_rec_audit_list(db, &WHO, "P1", 0, 100, count_audit, &n, err, sizeof err),
+                     GP_REC_OK);
+    assert_int_equal(n, 8);
+    gp_rec_close(db);
+
+    /* append-only, whoever asks through SQLite */
+    sqlite3 *s = NULL;
+    assert_int_equal(sqlite3_open(f->path, &s), SQLITE_OK);
+    assert_int_not_equal(sqlite3_exec(s, "DELETE FROM audit", NULL, NULL, NULL), SQLITE_OK);
+    assert_int_not_equal(sqlite3_exec(s, "UPDATE audit SET action='x'", NULL, NULL, NULL),
+                         SQLITE_OK);
+    sqlite3_close(s);
+}
+
+static void test_refuses_and_never_replaces(void **state)
+{
+    fixture *f = *state;
+    char err[512];
+    gp_rec *db = NULL;
+    gp_rec_config c = {.path = f->path, .connections = 1, .busy_timeout_ms = 100, .check = 1};
+    FILE *fp = fopen(f->path, "w");
+    assert_non_null(fp);
+    fputs("not a database\n", fp);
+    fclose(fp);
+    assert_int_equal(gp_rec_open(&c, &db, err, sizeof err), GP_REC_CORRUPT);
+    assert_non_null(strstr(err, "refusing"));
+    fp = fopen(f->path, "r");
+    char line[64] = "";
+    assert_non_null(fgets(line, sizeof line, fp));
+    fclose(fp);
+    assert_string_equal(line, "not a database\n");
+    /* another application's SQLite database */
+    unlink(f->path);
+    sqlite3 *s = NULL;
+    assert_int_equal(sqlite3_open(f->path, &s), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(s, "CREATE TABLE t(x)", NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(s);
+    assert_int_equal(gp_rec_open(&c, &db, err, sizeof err), GP_REC_CORRUPT);
+    assert_non_null(strstr(err, "not a gaitpredict records database"));
+}
+
+static void test_cache_check(void **state)
+{
+    fixture *f = *state;
+    char moved[256], err[512], cache[160];
+    snprintf(cache, sizeof cache, "%s/cache.sqlite", f->dir);
+    assert_int_equal(gp_cache_check_file(cache, moved, sizeof moved, err, sizeof err),
+                     GP_CACHE_ABSENT);
+    FILE *fp = fopen(cache, "w");
+    fputs("someone's notes\n", fp);
+    fclose(fp);
+    assert_int_equal(gp_cache_check_file(cache, moved, sizeof moved, err, sizeof err),
+                     GP_CACHE_NOT_SQLITE);
+    unlink(cache);
+    sqlite3 *s = NULL;
+    assert_int_equal(sqlite3_open(cache, &s), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(s, "CREATE TABLE cache(k PRIMARY KEY, v);"
+                                     "WITH RECURSIVE n(i) AS (SELECT 1 UNION ALL SELECT i+1 FROM n"
+                                     " WHERE i < 2000) INSERT INTO cache SELECT i, hex(randomblob(50))"
+                                     " FROM n;",
+                                  NULL, NULL, NULL),
+                     SQLITE_OK);
+    sqlite3_close(s);
+    assert_int_equal(gp_cache_check_file(cache, moved, sizeof moved, err, sizeof err),
+                     GP_CACHE_FINE);
+    /* damage page 3 */
+    fp = fopen(cache, "r+b");
+    assert_non_null(fp);
+    fseek(fp, 2 * 4096, SEEK_SET);
+    for (int i = 0; i < 4096; i++)
+        fputc(0x5a, fp);
+    fclose(fp);
+    assert_int_equal(gp_cache_check_file(cache, moved, sizeof moved, err, sizeof err),
+                     GP_CACHE_MOVED_ASIDE);
+    assert_non_null(strstr(moved, "cache.sqlite.corrupt-"));
+    assert_int_equal(access(cache, F_OK), -1);
+    assert_int_equal(access(moved, F_OK), 0);
+    /* the records database is never taken for a cache */
+    gp_rec *db = open_db(f->path);
+    gp_rec_close(db);
+    assert_int_equal(gp_cache_check_file(f->path, moved, sizeof moved, err, sizeof err),
+                     GP_CACHE_REFUSED);
+    assert_int_equal(access(f->path, F_OK), 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_keys, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_records_audit_erase, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_refuses_and_never_replaces, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_cache_check, setup, teardown),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
