@@ -194,8 +194,6 @@ typedef struct gp_ren_sample {
 typedef struct gp_ren_summary {
     double energy_J;          /**< smoothed objective */
     double energy_exact_J;    /**< sum of |P| dt without smoothing */
-    double max_violation;     /**< largest scaled constraint value (<= 0 when feasible) */
-    gp_ren_cgroup worst_group;
     double max_closure_m;     /**< largest double-support closure error */
     double step_length_m;
 } gp_ren_summary;

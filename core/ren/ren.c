@@ -816,10 +816,6 @@ gp_status gp_ren_trajectory(const gp_ren_model *m, const double *x, gp_ren_sampl
         summary->energy_exact_J = Ex;
         summary->max_closure_m = closure;
         summary->step_length_m = 0.5 * m->stride_m;
-        /* constraint values without the Jacobian (no allocation: evaluate
-         * group by group would need storage; use a bounded stack buffer) */
-        summary->max_violation = 0.0;
-        summary->worst_group = GP_REN_C_SEGMENT;
     }
     return GP_OK;
 }
