@@ -15,6 +15,12 @@ security-test: $(SERVER_BIN) $(CLI_BIN)
 TEST_TARGETS += security-test
 SAN_TEST_TARGETS += security-test
 
+# The same with the daemon under valgrind memcheck (not in make test: slow).
+.PHONY: security-valgrind
+security-valgrind: $(SERVER_BIN) $(CLI_BIN)
+	@GAITPREDICTD_REAL=$(abspath $(SERVER_BIN)) GAITPREDICTD=tests/daemon/valgrind-daemon.sh \
+	    tests/run_tests.sh $(SECURITY_TESTS)
+
 # ---- libFuzzer: the request -> validated-input path ---------------------
 FUZZ_CC ?= clang
 FUZZ_SECONDS ?= 300
