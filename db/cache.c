@@ -61,6 +61,9 @@ typedef struct conn {
 } conn;
 
 #define QBUCKETS 1024 /* pending-row hash buckets (a power of two) */
+/** Rows per writer transaction: large enough to share the commit, small
+ *  enough that a producer waiting for queue room waits for one short batch. */
+#define BATCH_ROWS 32
 
 /** A row queued for the writer. One allocation: struct, key, version, body. */
 typedef struct pending {
@@ -478,8 +481,13 @@ static void *writer_main(void *arg)
             pthread_cond_wait(&db->qwork, &db->qlock);
         if (db->qhead == NULL)
             break; /* stopping, and everything is stored */
-        pending *batch = db->qhead;
-        db->qhead = db->qtail = NULL;
+        pending *batch = db->qhead, *last = batch;
+        for (int n = 1; n < BATCH_ROWS && last->next != NULL; n++)
+            last = last->next;
+        db->qhead = last->next;
+        if (db->qhead == NULL)
+            db->qtail = NULL;
+        last->next = NULL;
         pthread_mutex_unlock(&db->qlock);
 
         err[0] = '\0';
