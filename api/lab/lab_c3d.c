@@ -254,9 +254,13 @@ static const gp_lab_c3d_param *numeric(const gp_lab_c3d *c, const char *g,
     return (p != NULL && p->type != -1 && p->count > 0) ? p : NULL;
 }
 
-/* A 16-bit count stored as int16 (values above 32767 appear negative). */
+/* A 16-bit count stored as int16 (values above 32767 appear negative).
+ * Anything that is not an integer in [-32768, 65535] (a float parameter can
+ * hold any value, NaN included) gives -1. */
 static long as_u16(double v)
 {
+    if (!(v >= -32768.0 && v <= 65535.0) || v != floor(v))
+        return -1;
     return v < 0 ? (long)v + 65536 : (long)v;
 }
 
@@ -415,10 +419,10 @@ static gp_status build_forces(gp_lab_c3d *c, const gp_lab_c3d_options *opt,
                               double first_time, gp_lab_error *err)
 {
     const gp_lab_c3d_param *used = numeric(c, "FORCE_PLATFORM", "USED");
-    if (used == NULL || used->values[0] <= 0 || c->analog->n_channels == 0)
-        return GP_OK;
-    double du = used->values[0];
-    if (du > GP_LAB_MAX_PLATES)
+    if (used == NULL || !(used->values[0] > 0) || c->analog->n_channels == 0)
+        return GP_OK; /* no plates (NaN included) */
+    double du = floor(used->values[0]);
+    if (!(du <= GP_LAB_MAX_PLATES))
         return gp_lab__fail(err, GP_ESIZE, 0, -1, -1, NULL, "FORCE_PLATFORM:USED",
                             "%.0f plates exceed the cap of %d", du,
                             GP_LAB_MAX_PLATES);
@@ -669,7 +673,7 @@ gp_status gp_lab_c3d_parse(const void *buf, size_t len,
     long n_points = h_points;
     if ((p = numeric(c, "POINT", "USED")) != NULL) {
         n_points = as_u16(p->values[0]);
-        if (n_points != h_points) {
+        if (n_points != h_points) { /* also catches -1 (not a count) */
             st = gp_lab__fail(err, GP_ERANGE, 0, -1, -1, NULL, "POINT:USED",
                               "%ld points but header word 2 says %ld", n_points,
                               h_points);
@@ -705,10 +709,16 @@ gp_status gp_lab_c3d_parse(const void *buf, size_t len,
     const gp_lab_c3d_param *as = numeric(c, "TRIAL", "ACTUAL_START_FIELD");
     if (ae != NULL && as != NULL && ae->count >= 2 && as->count >= 2 &&
         (h_last == 65535 || n_frames <= 0)) {
-        long s0 = as_u16(as->values[0]) + 65536 * as_u16(as->values[1]);
-        long e0 = as_u16(ae->values[0]) + 65536 * as_u16(ae->values[1]);
-        n_frames = e0 - s0 + 1;
-        h_first = s0;
+        long s_lo = as_u16(as->values[0]), s_hi = as_u16(as->values[1]);
+        long e_lo = as_u16(ae->values[0]), e_hi = as_u16(ae->values[1]);
+        if (s_lo < 0 || s_hi < 0 || e_lo < 0 || e_hi < 0) {
+            st = gp_lab__fail(err, GP_ERANGE, 0, -1, -1, NULL,
+                              "TRIAL:ACTUAL_END_FIELD",
+                              "start/end fields are not 16-bit words");
+            goto fail;
+        }
+        n_frames = (e_lo + 65536 * e_hi) - (s_lo + 65536 * s_hi) + 1;
+        h_first = s_lo + 65536 * s_hi;
     }
     if (n_frames < 0 || (n_frames == 0 && h_last != 0)) {
         st = gp_lab__fail(err, GP_ERANGE, 0, -1, 6, NULL, NULL,
@@ -716,8 +726,14 @@ gp_status gp_lab_c3d_parse(const void *buf, size_t len,
         goto fail;
     }
     long n_analog = 0;
-    if ((p = numeric(c, "ANALOG", "USED")) != NULL)
+    if ((p = numeric(c, "ANALOG", "USED")) != NULL) {
         n_analog = as_u16(p->values[0]);
+        if (n_analog < 0) {
+            st = gp_lab__fail(err, GP_ERANGE, 0, -1, -1, NULL, "ANALOG:USED",
+                              "%g is not a channel count", p->values[0]);
+            goto fail;
+        }
+    }
     long per_frame = 0;
     if (n_analog > 0) {
         if (h_analog % n_analog != 0) {
