@@ -96,6 +96,7 @@ typedef struct gp_ren_options {
     double ks_rho;             /**< KS aggregation sharpness for the segment ranges [1/rad] */
     double rfx_hc, rfx_to;     /**< horizontal-force transfer ratio at heel strike / toe off */
     int cop_within_foot;       /**< add the GP_REN_C_COP constraints (0) */
+    int monotonic_roll;        /**< add the GP_REN_C_ROLL constraints (0) */
 } gp_ren_options;
 
 /** Defaults: de Leva male, "sagittal" column (as Ren et al.), Hansen arc,
@@ -113,6 +114,7 @@ typedef enum gp_ren_cgroup {
     GP_REN_C_CLOSURE,     /**< trailing stance foot on its rolling contact (x, y, +/-) */
     GP_REN_C_VERTICAL,    /**< total vertical GRF */
     GP_REN_C_FRICTION,    /**< F_x^2 - mu^2 F_y^2 per loaded foot */
+    GP_REN_C_ROLL,        /**< stance foot rolls forward only: d(theta_foot)/dt <= 0 (seed Fig. 3) */
     GP_REN_C_COP,         /**< centre of pressure between heel and toe tip, per loaded foot
                                (optional: not in the seed's list, see docs/ren.md) */
     GP_REN_C_GROUPS

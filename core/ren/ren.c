@@ -53,6 +53,7 @@ void gp_ren_options_default(gp_ren_options *opt)
     opt->rfx_hc = 0.0;
     opt->rfx_to = 1.0;
     opt->cop_within_foot = 0;
+    opt->monotonic_roll = 0;
 }
 
 const char *gp_ren_cgroup_name(gp_ren_cgroup g)
@@ -65,6 +66,7 @@ const char *gp_ren_cgroup_name(gp_ren_cgroup g)
     case GP_REN_C_CLOSURE: return "double-support closure";
     case GP_REN_C_VERTICAL: return "vertical GRF";
     case GP_REN_C_FRICTION: return "friction";
+    case GP_REN_C_ROLL: return "forward roll";
     case GP_REN_C_COP: return "centre of pressure";
     default: return "unknown";
     }
@@ -115,6 +117,8 @@ static void layout(gp_ren_model *m)
         n[GP_REN_C_FRICTION] += p.two_feet ? 2 : 1;
         if (m->opt.cop_within_foot)
             n[GP_REN_C_COP] += p.two_feet ? 4 : 2;
+        if (m->opt.monotonic_roll && p.s <= 0.5 + m->ds)
+            n[GP_REN_C_ROLL] += 1;
     }
     size_t at = 0;
     for (int g = 0; g < GP_REN_C_GROUPS; g++) {
@@ -712,6 +716,8 @@ gp_status gp_ren_evaluate(const gp_ren_model *m, const double *x, double *energy
             t1 = rd_addc(rd_scale(o.closure_y, -1.0), -tol);
             put(&sink, GP_REN_C_CLOSURE, &t1, CM_PER_M);
         }
+        if (m->opt.monotonic_roll && ph.s <= 0.5 + m->ds)
+            put(&sink, GP_REN_C_ROLL, &o.q[S_FOOT_R].om, 1.0);
         t1 = rd_addc(rd_scale(o.Ftot.y, -1.0 / bw), m->opt.min_vertical_bw);
         put(&sink, GP_REN_C_VERTICAL, &t1, 1.0);
         for (int k = 0; k < 2; k++) {
