@@ -29,9 +29,8 @@ int main(int argc, char **argv)
         return 1;
     gp_solve_options o;
     gp_solve_options_default(&o);
-    o.starts = argc > 1 ? (size_t)atoi(argv[1]) : 6;
-    if (argc > 2)
-        o.max_evaluations = (unsigned)atoi(argv[2]);
+    o.starts = argc > 1 ? (size_t)atoi(argv[1]) : 4;
+    o.max_evaluations = argc > 2 ? (unsigned)atoi(argv[2]) : 1200; /* as make validate-ren */
 
     /* one evaluation with everything */
     double x[GP_REN_NX], e, g[GP_REN_NX];
