@@ -132,7 +132,12 @@
         render();
         status('Predicted: ' + PLOTS.length + ' plots, ' + r.doc.options.samples + ' samples each.');
         setExports(true);
-        if (focusResults) $('results').focus({ preventScroll: true });
+        if (focusResults) {
+          /* on a tablet the plots are below the form: bring them up */
+          var top = $('results').getBoundingClientRect().top;
+          $('results').focus({ preventScroll: true });
+          if (top > window.innerHeight * 0.6) $('results').scrollIntoView({ block: 'start' });
+        }
       })
       .catch(function () { status('The daemon did not answer; try again.'); })
       .then(function () { $('predict').disabled = false; });

@@ -89,7 +89,7 @@ async function plotCounts(page) {
 
 async function boxes(page) {
   return page.evaluate(() => Array.from(document.querySelectorAll('#plots figure, #predict-form, .exports'))
-    .map((e) => { const r = e.getBoundingClientRect(); return [r.x, r.y, r.width, r.height].map(Math.round); }));
+    .map((e) => { const r = e.getBoundingClientRect(); return [r.x, r.y + window.scrollY, r.width, r.height].map(Math.round); }));
 }
 
 async function fillForm(page, leg, legUnit, mass, massUnit, cad, cadUnit) {
