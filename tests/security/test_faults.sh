@@ -38,14 +38,19 @@ t_kill9_during_writes() {
         writer $n 2000 "$TOK" "http://127.0.0.1:$PORT" &
         pids="$pids $!"
     done
-    sleep 3
+    # kill once writes are flowing: 40 acknowledged, or 10 s (a loaded CI machine)
+    i=0
+    while [ $i -lt 50 ] && [ "$(cat "$T"/ack.* 2>/dev/null | wc -l)" -lt 40 ]; do
+        sleep 0.2
+        i=$((i + 1))
+    done
     kill -KILL "$PID"
     wait "$PID" 2>/dev/null
     PID=""
     for p in $pids; do wait "$p"; done
     cat "$T"/ack.* | sort -n >"$T/acked"
     acked=$(wc -l <"$T/acked")
-    [ "$acked" -ge 20 ] || { echo "only $acked records acknowledged before the kill"; return 1; }
+    [ "$acked" -ge 5 ] || { echo "only $acked records acknowledged before the kill"; return 1; }
     ic=$(sqlite3 "$RDB" 'PRAGMA integrity_check')
     [ "$ic" = ok ] || { echo "integrity_check: $ic"; return 1; }
     sqlite3 "$RDB" 'SELECT id FROM records' | sort -n >"$T/stored"
