@@ -59,6 +59,7 @@ all: $(CORE_LIB)
 -include api/solve/module.mk
 -include db/module.mk
 -include server/module.mk
+-include tests/browser/module.mk
 -include deploy/module.mk
 -include tests/validation_id/module.mk
 VALIDATE_EXTRA += validate-id
@@ -106,8 +107,8 @@ valgrind: $(UNIT_BIN)
 # `make test`: everything, once normally, once under ASan+UBSan (core unit
 # tests), and the tests of every layer that registers TEST_TARGETS.
 test: check-layers all
-	@{ $(MAKE) --no-print-directory unit-test $(TEST_TARGETS); echo "== make exit $$?"; } 2>&1 | tee $(BUILD)/test-normal.log
-	@{ $(MAKE) --no-print-directory BUILD=$(BUILD)/san SAN=1 OPT=-O1 unit-test $(SAN_TEST_TARGETS); echo "== make exit $$?"; } 2>&1 | tee $(BUILD)/test-san.log
+	@{ $(MAKE) -k --no-print-directory unit-test $(TEST_TARGETS); echo "== make exit $$?"; } 2>&1 | tee $(BUILD)/test-normal.log
+	@{ $(MAKE) -k --no-print-directory BUILD=$(BUILD)/san SAN=1 OPT=-O1 unit-test $(SAN_TEST_TARGETS); echo "== make exit $$?"; } 2>&1 | tee $(BUILD)/test-san.log
 	@tests/summarize.sh $(BUILD)/test-normal.log $(BUILD)/test-san.log
 
 # `make fuzz`: long libFuzzer runs of every harness that registers in
