@@ -124,15 +124,7 @@ static const struct side_def {
 
 static const double *side_series(const gp_zhao_side *s, int i)
 {
-    switch (i) {
-    case 0: return s->hip_flexion_rad;
-    case 1: return s->knee_flexion_rad;
-    case 2: return s->hip_extensor_moment_Nm;
-    case 3: return s->knee_extensor_moment_Nm;
-    case 4: return s->ankle_plantarflexor_moment_Nm;
-    case 5: return s->grf_vertical_N;
-    default: return s->grf_anterior_N;
-    }
+    return gp_zhao_side_series(s, (size_t)i);
 }
 
 /** Unit suffix of a converted quantity (also the "units" map's value). */
