@@ -78,6 +78,12 @@ static const struct opt {
     {"check-at-start", "GAITPREDICT_CHECK_AT_START", O_INT,
      offsetof(gp_server_config, check_at_start), 0, 1, "1",
      "1: PRAGMA quick_check both databases at start (a bad cache is moved aside)"},
+    /* Ren jobs: server/jobs.c */
+    {"job-workers", "GAITPREDICT_JOB_WORKERS", O_UINT, offsetof(gp_server_config, job_workers),
+     1, 64, "1", "threads solving POST /v1/jobs (apart from the HTTP threads)"},
+    {"job-queue-size", "GAITPREDICT_JOB_QUEUE_SIZE", O_SIZE,
+     offsetof(gp_server_config, job_queue_size), 1, 100000, "16",
+     "jobs waiting for a worker; beyond, POST /v1/jobs gets 503 + Retry-After"},
 };
 #define NOPTS (sizeof OPTS / sizeof OPTS[0])
 
@@ -175,6 +181,8 @@ enum gp_config_result gp_config_parse(int argc, char **argv, gp_server_config *c
         .max_conn_per_ip = -1,
         .max_header_bytes = 64 * 1024,
         .check_at_start = 1,
+        .job_workers = 1,
+        .job_queue_size = 16,
     };
     for (size_t i = 0; i < NOPTS; i++) {
         const char *v = getenv(OPTS[i].env);

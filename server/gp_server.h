@@ -46,6 +46,9 @@ typedef struct gp_server_config {
     int max_conn_per_ip;         /**< -1 auto (off on loopback, 64 elsewhere); 0 off */
     size_t max_header_bytes;     /**< request line + headers (MHD memory pool) */
     int check_at_start;          /**< quick_check both databases at start */
+    /* Ren jobs (server/jobs.c, gp_jobs.h) */
+    unsigned job_workers;        /**< solver threads, apart from the HTTP pool */
+    size_t job_queue_size;       /**< queued jobs beyond which POST /v1/jobs gets 503 */
 } gp_server_config;
 
 /** Outcome of parsing argv and the environment. */
@@ -71,11 +74,12 @@ enum gp_route_id {
     GP_ROUTE_OPENAPI,
     GP_ROUTE_METRICS,
     GP_ROUTE_WEB,       /**< the web page and its files (server/web.c) */
+    GP_ROUTE_JOBS,      /**< /v1/jobs and /v1/jobs/{id} (server/jobs.c) */
     GP_ROUTE_OTHER,
     GP_ROUTE_COUNT
 };
 
-#define GP_METRIC_STATUSES 19 /* see metrics.c STATUSES */
+#define GP_METRIC_STATUSES 21 /* see metrics.c STATUSES */
 #define GP_METRIC_BUCKETS 13
 
 typedef struct gp_metrics {
@@ -96,6 +100,7 @@ typedef struct gp_server {
     atomic_int inflight; /**< requests between first callback and completion */
     struct timespec started;
     struct gp_security *sec; /**< keys, records, limits, TLS (gp_security.h) */
+    struct gp_jobs *jobs;    /**< Ren job queue and workers (gp_jobs.h) */
 } gp_server;
 
 /** State of one request, from the URI callback to the completed callback. */
@@ -169,7 +174,7 @@ typedef enum MHD_Result (*gp_handler)(gp_server *s, gp_req *r, struct MHD_Connec
 /** One row of the routing table. */
 typedef struct gp_route {
     const char *method;
-    const char *path;
+    const char *path; /**< exact, or a prefix when it ends in an asterisk (jobs/{id}) */
     int id;           /**< enum gp_route_id */
     int has_body;     /**< the handler reads a request body */
     gp_handler handler;
@@ -177,5 +182,8 @@ typedef struct gp_route {
 
 /** The routing table, terminated by a row with path NULL. */
 extern const gp_route gp_routes[];
+
+/** Whether a request path matches a route's path (exact, or prefix + '*'). */
+int gp_route_path_matches(const char *route_path, const char *path);
 
 #endif /* GP_SERVER_H */

@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "gp_api.h"
+#include "gp_jobs.h"
 #include "gp_security.h"
 #include "gp_server.h"
 #include "gp_web.h"
@@ -252,6 +253,9 @@ const gp_route gp_routes[] = {
     {"GET", "/v1/records", GP_ROUTE_RECORDS, 0, gp_h_records_get},
     {"DELETE", "/v1/records", GP_ROUTE_RECORDS, 0, gp_h_records_delete},
     {"GET", "/v1/audit", GP_ROUTE_AUDIT, 0, gp_h_audit_get},
+    {"POST", "/v1/jobs", GP_ROUTE_JOBS, 1, gp_h_jobs_post},
+    {"GET", "/v1/jobs/*", GP_ROUTE_JOBS, 0, gp_h_job_get},
+    {"DELETE", "/v1/jobs/*", GP_ROUTE_JOBS, 0, gp_h_job_delete},
     {"GET", "/v1/version", GP_ROUTE_VERSION, 0, h_version},
     {"GET", "/v1/openapi.json", GP_ROUTE_OPENAPI, 0, h_openapi},
     {"GET", "/metrics", GP_ROUTE_METRICS, 0, h_metrics},

@@ -173,12 +173,20 @@ static int content_type_is_json(const char *ct)
     return next == '\0' || next == ';' || next == ' ' || next == '\t';
 }
 
+int gp_route_path_matches(const char *route_path, const char *path)
+{
+    size_t n = strlen(route_path);
+    if (n > 0 && route_path[n - 1] == '*')
+        return strncmp(route_path, path, n - 1) == 0;
+    return strcmp(route_path, path) == 0;
+}
+
 /** The Allow header of a path: its methods, HEAD with GET. */
 static void allow_for(const char *path, char *buf, size_t cap)
 {
     buf[0] = '\0';
     for (const gp_route *rt = gp_routes; rt->path != NULL; rt++) {
-        if (strcmp(rt->path, path) != 0)
+        if (!gp_route_path_matches(rt->path, path))
             continue;
         size_t n = strlen(buf);
         snprintf(buf + n, cap - n, "%s%s%s", n ? ", " : "", rt->method,
@@ -201,7 +209,7 @@ static enum MHD_Result dispatch_headers(gp_server *s, gp_req *r, struct MHD_Conn
     const gp_route *found = NULL;
     int path_known = 0;
     for (const gp_route *rt = gp_routes; rt->path != NULL; rt++) {
-        if (strcmp(rt->path, url) != 0)
+        if (!gp_route_path_matches(rt->path, url))
             continue;
         path_known = 1;
         r->route = rt->id;
@@ -309,7 +317,7 @@ enum MHD_Result gp_http_access(void *cls, struct MHD_Connection *conn, const cha
     }
     const char *m = strcmp(method, "HEAD") == 0 ? "GET" : method;
     for (const gp_route *rt = gp_routes; rt->path != NULL; rt++)
-        if (strcmp(rt->path, url) == 0 && strcmp(rt->method, m) == 0)
+        if (gp_route_path_matches(rt->path, url) && strcmp(rt->method, m) == 0)
             return rt->handler(s, r, conn);
     return gp_http_error(r, conn, 500, "internal", "route vanished");
 }

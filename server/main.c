@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "gp_api.h"
+#include "gp_jobs.h"
 #include "gp_security.h"
 #include "gp_server.h"
 
@@ -133,8 +134,11 @@ int main(int argc, char **argv)
     }
     /* Records database, keys vs bind, TLS, limits (server/security.c). */
     int sec_rc = gp_security_init(&srv);
+    if (sec_rc == 0)
+        sec_rc = gp_jobs_start(&srv); /* Ren job workers; resumes queued jobs */
     if (sec_rc != 0) {
         close(lfd);
+        gp_jobs_stop(&srv);
         gp_security_fini(&srv);
         gp_db_close(srv.db);
         return sec_rc;
@@ -162,6 +166,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "gaitpredictd: cannot start the HTTP server on %s port %u\n", cfg.bind,
                 port);
         close(lfd);
+        gp_jobs_stop(&srv);
         gp_hot_free(srv.hot);
         gp_db_close(srv.db);
         return 1;
@@ -187,6 +192,7 @@ int main(int argc, char **argv)
         gp_log(&srv, GP_LOG_WARN, "event=shutdown_timeout inflight=%d",
                atomic_load(&srv.inflight));
     MHD_stop_daemon(d);
+    gp_jobs_stop(&srv); /* cancel running solves (rows back to queued), join workers */
     gp_hot_free(srv.hot);
     gp_db_close(srv.db);
     gp_security_fini(&srv);

@@ -11,9 +11,9 @@
 #include "gp_server.h"
 
 /** Statuses counted individually; anything else lands in the last slot. */
-static const int STATUSES[GP_METRIC_STATUSES] = {200, 201, 304, 400, 401, 403, 404,
-                                                 405, 406, 408, 413, 415, 422, 429,
-                                                 431, 500, 503, 507, 0};
+static const int STATUSES[GP_METRIC_STATUSES] = {200, 201, 202, 304, 400, 401, 403,
+                                                 404, 405, 406, 408, 409, 413, 415,
+                                                 422, 429, 431, 500, 503, 507, 0};
 
 /** Upper bounds of the latency buckets [s]; the last is +Inf. */
 static const double BUCKETS[GP_METRIC_BUCKETS - 1] = {0.0001, 0.00025, 0.0005, 0.001,
@@ -29,6 +29,7 @@ static const char *const ROUTE_LABELS[GP_ROUTE_COUNT] = {
     [GP_ROUTE_OPENAPI] = "/v1/openapi.json",
     [GP_ROUTE_METRICS] = "/metrics",
     [GP_ROUTE_WEB] = "/ (web page)",
+    [GP_ROUTE_JOBS] = "/v1/jobs",
     [GP_ROUTE_OTHER] = "other",
 };
 

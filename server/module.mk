@@ -2,7 +2,7 @@
 SERVER_SRC := $(sort $(wildcard server/*.c))
 SERVER_OBJ := $(SERVER_SRC:%.c=$(BUILD)/%.o)
 SERVER_BIN := $(BUILD)/bin/gaitpredictd
-LDLIBS_SERVER := -lmicrohttpd -lsodium $(LDLIBS_DB) $(LDLIBS_API)
+LDLIBS_SERVER := -lmicrohttpd -lsodium $(LDLIBS_DB) $(LDLIBS_API) -lnlopt
 
 $(SERVER_OBJ): ALL_CFLAGS += -Iserver
 
@@ -15,7 +15,7 @@ $(BUILD)/gen/web_assets.o: $(BUILD)/gen/web_assets.c
 	$(CC) $(ALL_CFLAGS) -Iserver -c $< -o $@
 SERVER_OBJ += $(BUILD)/gen/web_assets.o
 
-$(SERVER_BIN): $(SERVER_OBJ) $(API_LIB) $(DB_LIB) $(CORE_LIB)
+$(SERVER_BIN): $(SERVER_OBJ) $(API_LIB) $(SOLVE_LIB) $(DB_LIB) $(CORE_LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ -o $@ $(LDLIBS_SERVER)
 

@@ -1,0 +1,71 @@
+/**
+ * @file gp_jobs_db.h
+ * @brief Persistent rows of the asynchronous Ren jobs (POST /v1/jobs): the
+ *        table ren_jobs in the cache's SQLite file, on a connection of its
+ *        own.
+ *
+ * A row holds the job's id, status ("queued", "running", "done",
+ * "failed", "cancelled"), its canonical request (so a job queued when the
+ * daemon stopped can be parsed and run again after a restart), its cache
+ * key, times, an error text and, once done, the result document. The
+ * table is created if missing (CREATE TABLE IF NOT EXISTS), apart from the
+ * cache's migrations: the cache never reads it, and a cache file moved
+ * aside takes its jobs with it (they are then unknown, 404).
+ *
+ * Thread-safe: one connection behind a mutex (jobs are few and slow; the
+ * predictions' pool is not touched). Error texts go to caller buffers.
+ */
+#ifndef GP_JOBS_DB_H
+#define GP_JOBS_DB_H
+
+#include <stddef.h>
+
+#include "gp_db.h"
+
+#define GP_JOB_ID_LEN 32 /**< hex characters */
+
+typedef struct gp_jobs_db gp_jobs_db;
+
+typedef struct gp_job_row {
+    char id[GP_JOB_ID_LEN + 1];
+    char status[16];
+    char *request;     /**< canonical JSON, malloc'd */
+    char *error;       /**< NULL unless failed/cancelled with a reason */
+    char *result;      /**< NULL unless done */
+    size_t result_len;
+    long long created_ms, started_ms, finished_ms; /**< 0: not yet */
+} gp_job_row;
+
+gp_db_status gp_jobs_db_open(const char *path, int busy_timeout_ms, gp_jobs_db **out,
+                             char *errbuf, size_t errlen);
+void gp_jobs_db_close(gp_jobs_db *db);
+
+/** A new row (result may be NULL). */
+gp_db_status gp_jobs_db_insert(gp_jobs_db *db, const char *id, const char *status,
+                               const char *request, const char *cache_key, long long created_ms,
+                               const char *result, size_t result_len, char *errbuf,
+                               size_t errlen);
+
+/**
+ * Move a row to a status. started_ms/finished_ms: 0 leaves the column
+ * alone, -1 clears it; error/result NULL clear theirs.
+ */
+gp_db_status gp_jobs_db_update(gp_jobs_db *db, const char *id, const char *status,
+                               long long started_ms, long long finished_ms, const char *error,
+                               const char *result, size_t result_len, char *errbuf,
+                               size_t errlen);
+
+/** GP_DB_OK fills *row (free with gp_job_row_free), GP_DB_MISS, GP_DB_ERROR. */
+gp_db_status gp_jobs_db_get(gp_jobs_db *db, const char *id, gp_job_row *row, char *errbuf,
+                            size_t errlen);
+void gp_job_row_free(gp_job_row *row);
+
+/** Rows still "queued" or "running", oldest first: fn(cls, row) for each
+ *  (the row is freed after the call). */
+gp_db_status gp_jobs_db_unfinished(gp_jobs_db *db, void (*fn)(void *cls, const gp_job_row *row),
+                                   void *cls, char *errbuf, size_t errlen);
+
+/** Delete finished rows beyond the newest keep ones. */
+gp_db_status gp_jobs_db_prune(gp_jobs_db *db, long long keep, char *errbuf, size_t errlen);
+
+#endif /* GP_JOBS_DB_H */

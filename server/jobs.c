@@ -1,0 +1,695 @@
+/**
+ * @file jobs.c
+ * @brief Ren (2007) jobs: the bounded queue, the worker threads, the
+ *        endpoints and the restart/shutdown rules (gp_jobs.h).
+ *
+ * In memory are only the jobs queued or running (bounded by the queue size
+ * plus the workers); finished jobs are read back from their SQLite rows.
+ * One mutex guards the queue, the running slots and the progress figures.
+ */
+#include <math.h>
+#include <pthread.h>
+#include <sodium.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gp_api.h"
+#include "gp_api_ren.h"
+#include "gp_jobs.h"
+#include "gp_jobs_db.h"
+#include "gp_solve.h"
+
+#define JOBS_PATH "/v1/jobs"
+#define JOBS_KEEP_ROWS 1000
+#define PROGRESS_EVERY 5
+
+enum { CANCEL_NONE = 0, CANCEL_USER = 1, CANCEL_SHUTDOWN = 2 };
+
+typedef struct job {
+    char id[GP_JOB_ID_LEN + 1];
+    gp_api_ren_request req;
+    char key[640];
+    long long created_ms, started_ms;
+    int running;
+    atomic_int cancel;
+    gp_solve_progress prog; /* under the jobs mutex */
+    struct job *next;
+} job;
+
+typedef struct gp_jobs {
+    gp_server *s;
+    gp_jobs_db *db;
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+    job *head, *tail;
+    size_t queued, cap;
+    job **running; /* one slot per worker */
+    pthread_t *threads;
+    unsigned workers, started_threads;
+    int stopping;
+    double avg_job_s; /* moving average of finished solves, for Retry-After */
+} gp_jobs;
+
+static long long wall_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return (long long)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
+
+static gp_jobs *J(gp_server *s) { return s->jobs; }
+
+/* ---- the queue (callers hold mu) ------------------------------------------ */
+
+static void push(gp_jobs *q, job *j)
+{
+    j->next = NULL;
+    if (q->tail != NULL)
+        q->tail->next = j;
+    else
+        q->head = j;
+    q->tail = j;
+    q->queued++;
+}
+
+static job *pop(gp_jobs *q)
+{
+    job *j = q->head;
+    if (j == NULL)
+        return NULL;
+    q->head = j->next;
+    if (q->head == NULL)
+        q->tail = NULL;
+    q->queued--;
+    j->next = NULL;
+    return j;
+}
+
+static int unlink_queued(gp_jobs *q, job *j)
+{
+    job *prev = NULL;
+    for (job *k = q->head; k != NULL; prev = k, k = k->next) {
+        if (k != j)
+            continue;
+        if (prev != NULL)
+            prev->next = k->next;
+        else
+            q->head = k->next;
+        if (q->tail == k)
+            q->tail = prev;
+        q->queued--;
+        return 1;
+    }
+    return 0;
+}
+
+/** A live job by id or by cache key; *pos its 1-based queue position (0: running). */
+static job *find(gp_jobs *q, const char *id, const char *key, size_t *pos)
+{
+    size_t i = 1;
+    for (job *k = q->head; k != NULL; k = k->next, i++)
+        if ((id != NULL && strcmp(k->id, id) == 0) || (key != NULL && strcmp(k->key, key) == 0)) {
+            if (pos != NULL)
+                *pos = i;
+            return k;
+        }
+    for (unsigned w = 0; w < q->workers; w++) {
+        job *k = q->running[w];
+        if (k != NULL &&
+            ((id != NULL && strcmp(k->id, id) == 0) || (key != NULL && strcmp(k->key, key) == 0))) {
+            if (pos != NULL)
+                *pos = 0;
+            return k;
+        }
+    }
+    return NULL;
+}
+
+/* ---- the workers ------------------------------------------------------------ */
+
+typedef struct worker_arg {
+    gp_jobs *q;
+    unsigned slot;
+} worker_arg;
+
+typedef struct progress_ctx {
+    gp_jobs *q;
+    job *j;
+} progress_ctx;
+
+static int progress_cb(void *user, const gp_solve_progress *p)
+{
+    progress_ctx *c = user;
+    pthread_mutex_lock(&c->q->mu);
+    c->j->prog = *p;
+    pthread_mutex_unlock(&c->q->mu);
+    return atomic_load(&c->j->cancel) != CANCEL_NONE;
+}
+
+static void row_update(gp_jobs *q, const job *j, const char *status, long long started,
+                       long long finished, const char *error, const char *result, size_t len)
+{
+    char err[256];
+    if (gp_jobs_db_update(q->db, j->id, status, started, finished, error, result, len, err,
+                          sizeof err) != GP_DB_OK)
+        gp_log(q->s, GP_LOG_WARN, "event=job_db_error job=%s op=update %s", j->id, err);
+}
+
+static void run_job(gp_jobs *q, job *j)
+{
+    gp_server *s = q->s;
+    row_update(q, j, "running", j->started_ms, -1, NULL, NULL, 0);
+    gp_log(s, GP_LOG_INFO, "event=job_started job=%s starts=%u max_evaluations=%u samples=%u",
+           j->id, j->req.starts, j->req.max_evaluations, j->req.samples);
+    gp_ren_options ro;
+    gp_ren_options_default(&ro);
+    gp_solve_options so;
+    gp_solve_options_default(&so);
+    gp_api_ren_options(&j->req, &ro, &so);
+    progress_ctx pc = {q, j};
+    so.progress = progress_cb;
+    so.progress_user = &pc;
+    so.progress_every = PROGRESS_EVERY;
+
+    gp_ren_model m;
+    gp_field_error fe;
+    memset(&fe, 0, sizeof fe);
+    if (gp_ren_model_init(&m, &j->req.input, &ro, &fe) != GP_OK) {
+        row_update(q, j, "failed", 0, wall_ms(), "the inputs were refused by the model", NULL,
+                   0);
+        return;
+    }
+    gp_solve_result res;
+    memset(&res, 0, sizeof res);
+    gp_status st = gp_solve_ren(&m, &so, &res);
+    int cancel = atomic_load(&j->cancel);
+    if (cancel == CANCEL_SHUTDOWN) {
+        row_update(q, j, "queued", -1, -1, "interrupted by a shutdown; runs again at restart",
+                   NULL, 0);
+        gp_log(s, GP_LOG_INFO, "event=job_interrupted job=%s", j->id);
+    } else if (cancel == CANCEL_USER || res.cancelled) {
+        row_update(q, j, "cancelled", 0, wall_ms(), "cancelled by DELETE", NULL, 0);
+        gp_log(s, GP_LOG_INFO, "event=job_cancelled job=%s", j->id);
+    } else if (st != GP_OK) {
+        char msg[128];
+        snprintf(msg, sizeof msg, "the solver failed: %s", gp_strerror(st));
+        row_update(q, j, "failed", 0, wall_ms(), msg, NULL, 0);
+        gp_log(s, GP_LOG_WARN, "event=job_failed job=%s %s", j->id, msg);
+    } else {
+        size_t len = 0;
+        char *body = gp_api_ren_render(&j->req, &m, &res, &len);
+        if (body == NULL) {
+            row_update(q, j, "failed", 0, wall_ms(), "out of memory rendering the result", NULL,
+                       0);
+        } else {
+            row_update(q, j, "done", 0, wall_ms(), NULL, body, len);
+            char err[256];
+            if (gp_db_put(s->db, j->key, GP_REN_MODEL_VERSION, body, len, err, sizeof err) !=
+                GP_DB_OK) {
+                atomic_fetch_add(&s->metrics.cache_errors, 1);
+                gp_log(s, GP_LOG_WARN, "event=cache_error op=put job=%s %s", j->id, err);
+            }
+            free(body);
+            gp_log(s, GP_LOG_INFO,
+                   "event=job_done job=%s seconds=%.3f families=%zu feasible=%s", j->id,
+                   res.seconds_total, res.n_families, res.best != SIZE_MAX ? "yes" : "no");
+            pthread_mutex_lock(&q->mu);
+            q->avg_job_s = 0.7 * q->avg_job_s + 0.3 * res.seconds_total;
+            pthread_mutex_unlock(&q->mu);
+        }
+    }
+    gp_solve_result_free(&res);
+}
+
+static void *worker_main(void *arg)
+{
+    worker_arg *wa = arg;
+    gp_jobs *q = wa->q;
+    unsigned slot = wa->slot;
+    free(wa);
+    for (;;) {
+        pthread_mutex_lock(&q->mu);
+        while (!q->stopping && q->head == NULL)
+            pthread_cond_wait(&q->cv, &q->mu);
+        if (q->stopping) {
+            pthread_mutex_unlock(&q->mu);
+            break;
+        }
+        job *j = pop(q);
+        if (j == NULL) { /* not reached: the queue was not empty */
+            pthread_mutex_unlock(&q->mu);
+            continue;
+        }
+        j->running = 1;
+        j->started_ms = wall_ms();
+        q->running[slot] = j;
+        pthread_mutex_unlock(&q->mu);
+
+        run_job(q, j);
+
+        pthread_mutex_lock(&q->mu);
+        q->running[slot] = NULL;
+        pthread_mutex_unlock(&q->mu);
+        free(j);
+    }
+    return NULL;
+}
+
+/* ---- start, resume, stop ------------------------------------------------------ */
+
+static void new_id(char *out)
+{
+    unsigned char b[GP_JOB_ID_LEN / 2];
+    randombytes_buf(b, sizeof b);
+    for (size_t i = 0; i < sizeof b; i++)
+        snprintf(out + 2 * i, 3, "%02x", b[i]);
+}
+
+static void resume_row(void *cls, const gp_job_row *row)
+{
+    gp_jobs *q = cls;
+    gp_api_ren_request req;
+    gp_api_error e;
+    job tmp;
+    memset(&tmp, 0, sizeof tmp);
+    snprintf(tmp.id, sizeof tmp.id, "%s", row->id);
+    const char *why = NULL;
+    if (row->request == NULL ||
+        gp_api_ren_parse_json(row->request, strlen(row->request), &req, &e) != GP_OK ||
+        gp_api_ren_validate(&req, &e) != GP_OK)
+        why = "its request could not be read again after a restart";
+    else if (q->queued >= q->cap)
+        why = "the daemon restarted with more queued jobs than --job-queue-size";
+    job *j = why == NULL ? calloc(1, sizeof *j) : NULL;
+    if (why == NULL && j == NULL)
+        why = "out of memory at restart";
+    if (why != NULL) {
+        row_update(q, &tmp, "failed", 0, wall_ms(), why, NULL, 0);
+        gp_log(q->s, GP_LOG_WARN, "event=job_failed job=%s reason=\"%s\"", row->id, why);
+        return;
+    }
+    memcpy(j->id, tmp.id, sizeof j->id);
+    j->req = req;
+    j->created_ms = row->created_ms;
+    if (gp_api_ren_cache_key(&req, j->key, sizeof j->key) != GP_OK)
+        j->key[0] = '\0';
+    if (strcmp(row->status, "queued") != 0)
+        row_update(q, j, "queued", -1, -1, "interrupted; queued again at restart", NULL, 0);
+    push(q, j);
+    gp_log(q->s, GP_LOG_INFO, "event=job_resumed job=%s was=%s", j->id, row->status);
+}
+
+int gp_jobs_start(gp_server *s)
+{
+    if (sodium_init() < 0) {
+        fprintf(stderr, "gaitpredictd: libsodium failed to initialise\n");
+        return 1;
+    }
+    gp_jobs *q = calloc(1, sizeof *q);
+    if (q == NULL)
+        return 1;
+    q->s = s;
+    q->workers = s->cfg->job_workers;
+    q->cap = s->cfg->job_queue_size;
+    q->avg_job_s = 10.0;
+    q->running = calloc(q->workers, sizeof *q->running);
+    q->threads = calloc(q->workers, sizeof *q->threads);
+    char err[512];
+    if (q->running == NULL || q->threads == NULL ||
+        gp_jobs_db_open(s->cfg->db_path, s->cfg->busy_timeout_ms, &q->db, err, sizeof err) !=
+            GP_DB_OK) {
+        fprintf(stderr, "gaitpredictd: %s\n", q->running == NULL ? "out of memory" : err);
+        free(q->running);
+        free(q->threads);
+        free(q);
+        return 1;
+    }
+    pthread_mutex_init(&q->mu, NULL);
+    pthread_cond_init(&q->cv, NULL);
+    s->jobs = q;
+    if (gp_jobs_db_unfinished(q->db, resume_row, q, err, sizeof err) != GP_DB_OK)
+        gp_log(s, GP_LOG_WARN, "event=job_db_error op=resume %s", err);
+    for (unsigned w = 0; w < q->workers; w++) {
+        worker_arg *wa = malloc(sizeof *wa);
+        if (wa == NULL)
+            break;
+        wa->q = q;
+        wa->slot = w;
+        if (pthread_create(&q->threads[w], NULL, worker_main, wa) != 0) {
+            free(wa);
+            break;
+        }
+        q->started_threads++;
+    }
+    if (q->started_threads == 0) {
+        fprintf(stderr, "gaitpredictd: cannot start the job workers\n");
+        gp_jobs_stop(s);
+        return 1;
+    }
+    gp_log(s, GP_LOG_INFO, "event=jobs_ready workers=%u queue_size=%zu resumed=%zu",
+           q->started_threads, q->cap, q->queued);
+    return 0;
+}
+
+void gp_jobs_stop(gp_server *s)
+{
+    gp_jobs *q = J(s);
+    if (q == NULL)
+        return;
+    pthread_mutex_lock(&q->mu);
+    q->stopping = 1;
+    unsigned interrupted = 0;
+    for (unsigned w = 0; w < q->workers; w++)
+        if (q->running[w] != NULL) {
+            atomic_store(&q->running[w]->cancel, CANCEL_SHUTDOWN);
+            interrupted++;
+        }
+    size_t left = q->queued;
+    pthread_cond_broadcast(&q->cv);
+    pthread_mutex_unlock(&q->mu);
+    for (unsigned w = 0; w < q->started_threads; w++)
+        pthread_join(q->threads[w], NULL);
+    /* queued rows stay "queued" in the database: they run after a restart */
+    for (job *j; (j = pop(q)) != NULL;)
+        free(j);
+    gp_log(s, GP_LOG_INFO, "event=jobs_stopped interrupted=%u queued_for_restart=%zu",
+           interrupted, left + interrupted);
+    gp_jobs_db_close(q->db);
+    pthread_cond_destroy(&q->cv);
+    pthread_mutex_destroy(&q->mu);
+    free(q->running);
+    free(q->threads);
+    free(q);
+    s->jobs = NULL;
+}
+
+/* ---- the endpoints ------------------------------------------------------------- */
+
+static enum MHD_Result api_error(gp_req *r, struct MHD_Connection *conn, const gp_api_error *e,
+                                 const char *const *hdr)
+{
+    size_t len = 0;
+    char *body = gp_api_error_json(e, &len);
+    if (body == NULL)
+        return MHD_NO;
+    return gp_http_respond(r, conn, e->http_status, "application/json", body, len, hdr);
+}
+
+static void json_num(char *buf, size_t len, double v)
+{
+    if (isfinite(v))
+        snprintf(buf, len, "%.6g", v);
+    else
+        snprintf(buf, len, "null");
+}
+
+/** The document of a live job (caller holds mu). */
+static char *live_doc(const job *j, size_t pos, size_t *len)
+{
+    char *b = malloc(1024);
+    if (b == NULL)
+        return NULL;
+    int n;
+    if (!j->running) {
+        n = snprintf(b, 1024,
+                     "{\"id\":\"%s\",\"status\":\"queued\",\"location\":\"" JOBS_PATH
+                     "/%s\",\"queue_position\":%zu,\"created_ms\":%lld,"
+                     "\"progress\":{\"fraction\":0}}\n",
+                     j->id, j->id, pos, j->created_ms);
+    } else {
+        char best[32];
+        json_num(best, sizeof best, j->prog.best_energy_J);
+        n = snprintf(b, 1024,
+                     "{\"id\":\"%s\",\"status\":\"running\",\"location\":\"" JOBS_PATH
+                     "/%s\",\"created_ms\":%lld,\"started_ms\":%lld,\"cancel_requested\":%s,"
+                     "\"progress\":{\"fraction\":%.4f,\"start\":%zu,\"starts\":%zu,"
+                     "\"starts_done\":%zu,\"evaluations\":%u,\"best_energy_J\":%s}}\n",
+                     j->id, j->id, j->created_ms, j->started_ms,
+                     atomic_load(&j->cancel) != CANCEL_NONE ? "true" : "false",
+                     j->prog.fraction, j->prog.start, j->prog.starts ? j->prog.starts
+                                                                     : j->req.starts,
+                     j->prog.starts_done, j->prog.evaluations, best);
+    }
+    *len = (size_t)n;
+    return b;
+}
+
+/** The document of a stored row: status, times, error, and the result when done. */
+static char *row_doc(const gp_job_row *row, int cached, size_t *len)
+{
+    size_t cap = 1024 + (row->result != NULL ? row->result_len : 0) +
+                 (row->error != NULL ? 2 * strlen(row->error) : 0);
+    char *b = malloc(cap);
+    if (b == NULL)
+        return NULL;
+    int n = snprintf(b, cap,
+                     "{\"id\":\"%s\",\"status\":\"%s\",\"location\":\"" JOBS_PATH
+                     "/%s\",\"cached\":%s,\"created_ms\":%lld",
+                     row->id, row->status, row->id, cached ? "true" : "false", row->created_ms);
+    size_t off = (size_t)n;
+    if (row->started_ms > 0)
+        off += (size_t)snprintf(b + off, cap - off, ",\"started_ms\":%lld", row->started_ms);
+    if (row->finished_ms > 0)
+        off += (size_t)snprintf(b + off, cap - off, ",\"finished_ms\":%lld", row->finished_ms);
+    if (strcmp(row->status, "done") == 0)
+        off += (size_t)snprintf(b + off, cap - off, ",\"progress\":{\"fraction\":1}");
+    if (row->error != NULL) {
+        off += (size_t)snprintf(b + off, cap - off, ",\"error\":\"");
+        for (const char *p = row->error; *p; p++) /* our own texts; escape anyway */
+            if (*p == '"' || *p == '\\')
+                off += (size_t)snprintf(b + off, cap - off, "\\%c", *p);
+            else if ((unsigned char)*p >= 0x20)
+                b[off++] = *p;
+        b[off++] = '"';
+    }
+    if (row->result != NULL) {
+        memcpy(b + off, ",\"result\":", 10);
+        off += 10;
+        memcpy(b + off, row->result, row->result_len);
+        off += row->result_len;
+    }
+    memcpy(b + off, "}\n", 3);
+    *len = off + 2;
+    return b;
+}
+
+static enum MHD_Result respond_doc(gp_req *r, struct MHD_Connection *conn, int status,
+                                   char *body, size_t len, const char *id, const char *cache)
+{
+    if (body == NULL)
+        return gp_http_error(r, conn, 503, "overloaded", "out of memory");
+    char loc[64];
+    snprintf(loc, sizeof loc, JOBS_PATH "/%s", id);
+    const char *const hdr[] = {MHD_HTTP_HEADER_LOCATION, loc, MHD_HTTP_HEADER_CACHE_CONTROL,
+                               "no-store", "X-Cache", cache, NULL};
+    return gp_http_respond(r, conn, status, "application/json", body, len, hdr);
+}
+
+enum MHD_Result gp_h_jobs_post(gp_server *s, gp_req *r, struct MHD_Connection *conn)
+{
+    gp_jobs *q = J(s);
+    if (MHD_get_connection_values(conn, MHD_GET_ARGUMENT_KIND, NULL, NULL) > 0)
+        return gp_http_error(r, conn, 422, "unknown_field",
+                             "POST takes its fields in the JSON body, not the query string");
+    gp_api_ren_request req;
+    gp_api_error e;
+    const char *body = r->body != NULL ? r->body : "";
+    if (gp_api_ren_parse_json(body, r->body_len, &req, &e) != GP_OK ||
+        gp_api_ren_validate(&req, &e) != GP_OK)
+        return api_error(r, conn, &e, NULL);
+    char key[640], canon[512], dberr[256];
+    if (gp_api_ren_cache_key(&req, key, sizeof key) != GP_OK ||
+        gp_api_ren_canonical(&req, canon, sizeof canon) != GP_OK)
+        return gp_http_error(r, conn, 500, "internal", "cache key too long");
+
+    /* The same inputs and options solved before: a finished job at once. */
+    char *cached = NULL;
+    size_t clen = 0;
+    gp_db_status ds = gp_db_get(s->db, key, &cached, &clen, dberr, sizeof dberr);
+    if (ds == GP_DB_ERROR) {
+        atomic_fetch_add(&s->metrics.cache_errors, 1);
+        gp_log(s, GP_LOG_WARN, "event=cache_error op=get %s", dberr);
+    }
+    long long now = wall_ms();
+    if (ds == GP_DB_OK) {
+        atomic_fetch_add(&s->metrics.cache_hits, 1);
+        r->cache = "hit";
+        gp_job_row row;
+        memset(&row, 0, sizeof row);
+        new_id(row.id);
+        snprintf(row.status, sizeof row.status, "done");
+        row.created_ms = row.started_ms = row.finished_ms = now;
+        row.result = cached;
+        row.result_len = clen;
+        if (gp_jobs_db_insert(q->db, row.id, "done", canon, key, now, cached, clen, dberr,
+                              sizeof dberr) != GP_DB_OK)
+            gp_log(s, GP_LOG_WARN, "event=job_db_error op=insert %s", dberr);
+        size_t len = 0;
+        char *doc = row_doc(&row, 1, &len);
+        free(cached);
+        return respond_doc(r, conn, 200, doc, len, row.id, "hit");
+    }
+    atomic_fetch_add(&s->metrics.cache_misses, 1);
+    r->cache = "miss";
+
+    pthread_mutex_lock(&q->mu);
+    size_t pos = 0;
+    job *same = find(q, NULL, key, &pos);
+    if (same != NULL) { /* already queued or running: the same job */
+        size_t len = 0;
+        char *doc = live_doc(same, pos, &len);
+        char id[GP_JOB_ID_LEN + 1];
+        memcpy(id, same->id, sizeof id);
+        pthread_mutex_unlock(&q->mu);
+        return respond_doc(r, conn, 202, doc, len, id, "miss");
+    }
+    if (q->stopping || q->queued >= q->cap) {
+        unsigned workers = q->workers ? q->workers : 1;
+        double wait = q->avg_job_s * (double)(q->queued / workers + 1);
+        pthread_mutex_unlock(&q->mu);
+        char ra[24], msg[160];
+        snprintf(ra, sizeof ra, "%.0f", ceil(wait < 1 ? 1 : wait > 3600 ? 3600 : wait));
+        snprintf(msg, sizeof msg, "the job queue is full (%zu queued); retry after %s s",
+                 q->cap, ra);
+        gp_api_error_set(&e, 503, "queue_full", NULL, "%s", msg);
+        const char *const hdr[] = {MHD_HTTP_HEADER_RETRY_AFTER, ra, NULL};
+        return api_error(r, conn, &e, hdr);
+    }
+    job *j = calloc(1, sizeof *j);
+    if (j == NULL) {
+        pthread_mutex_unlock(&q->mu);
+        return gp_http_error(r, conn, 503, "overloaded", "out of memory");
+    }
+    new_id(j->id);
+    j->req = req;
+    j->created_ms = now;
+    memcpy(j->key, key, sizeof j->key);
+    if (gp_jobs_db_insert(q->db, j->id, "queued", canon, key, now, NULL, 0, dberr,
+                          sizeof dberr) != GP_DB_OK) {
+        pthread_mutex_unlock(&q->mu);
+        free(j);
+        gp_log(s, GP_LOG_WARN, "event=job_db_error op=insert %s", dberr);
+        return gp_http_error(r, conn, 503, "unavailable", "the jobs database is unavailable");
+    }
+    push(q, j);
+    size_t len = 0;
+    char *doc = live_doc(j, q->queued, &len);
+    char id[GP_JOB_ID_LEN + 1];
+    memcpy(id, j->id, sizeof id);
+    pthread_cond_signal(&q->cv);
+    pthread_mutex_unlock(&q->mu);
+    if (gp_jobs_db_prune(q->db, JOBS_KEEP_ROWS, dberr, sizeof dberr) != GP_DB_OK)
+        gp_log(s, GP_LOG_WARN, "event=job_db_error op=prune %s", dberr);
+    gp_log(s, GP_LOG_INFO, "event=job_queued job=%s", id);
+    return respond_doc(r, conn, 202, doc, len, id, "miss");
+}
+
+/** The id of /v1/jobs/{id}; 0 (and a 404 queued) when it is not one. */
+static int path_id(gp_req *r, char *id)
+{
+    const char *p = r->path + sizeof JOBS_PATH; /* past "/v1/jobs/" */
+    if (strlen(r->path) != sizeof JOBS_PATH + GP_JOB_ID_LEN)
+        return 0;
+    for (size_t i = 0; i < GP_JOB_ID_LEN; i++) {
+        char c = p[i];
+        if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f')))
+            return 0;
+        id[i] = c;
+    }
+    id[GP_JOB_ID_LEN] = '\0';
+    return 1;
+}
+
+static enum MHD_Result no_job(gp_req *r, struct MHD_Connection *conn)
+{
+    return gp_http_error(r, conn, 404, "not_found",
+                         "no such job (ids are 32 lower-case hex digits from POST /v1/jobs)");
+}
+
+static enum MHD_Result stored_job(gp_server *s, gp_req *r, struct MHD_Connection *conn,
+                                  const char *id, gp_job_row *row)
+{
+    char dberr[256];
+    gp_db_status ds = gp_jobs_db_get(J(s)->db, id, row, dberr, sizeof dberr);
+    if (ds == GP_DB_MISS)
+        return no_job(r, conn);
+    if (ds != GP_DB_OK) {
+        gp_log(s, GP_LOG_WARN, "event=job_db_error op=get %s", dberr);
+        return gp_http_error(r, conn, 503, "unavailable", "the jobs database is unavailable");
+    }
+    return MHD_YES;
+}
+
+enum MHD_Result gp_h_job_get(gp_server *s, gp_req *r, struct MHD_Connection *conn)
+{
+    gp_jobs *q = J(s);
+    char id[GP_JOB_ID_LEN + 1];
+    if (!path_id(r, id))
+        return no_job(r, conn);
+    pthread_mutex_lock(&q->mu);
+    size_t pos = 0;
+    job *j = find(q, id, NULL, &pos);
+    if (j != NULL) {
+        size_t len = 0;
+        char *doc = live_doc(j, pos, &len);
+        pthread_mutex_unlock(&q->mu);
+        return respond_doc(r, conn, 200, doc, len, id, "-");
+    }
+    pthread_mutex_unlock(&q->mu);
+    gp_job_row row;
+    memset(&row, 0, sizeof row);
+    enum MHD_Result ret = stored_job(s, r, conn, id, &row);
+    if (r->status != 0 || ret != MHD_YES)
+        return ret;
+    size_t len = 0;
+    char *doc = row_doc(&row, 0, &len);
+    gp_job_row_free(&row);
+    return respond_doc(r, conn, 200, doc, len, id, "-");
+}
+
+enum MHD_Result gp_h_job_delete(gp_server *s, gp_req *r, struct MHD_Connection *conn)
+{
+    gp_jobs *q = J(s);
+    char id[GP_JOB_ID_LEN + 1];
+    if (!path_id(r, id))
+        return no_job(r, conn);
+    pthread_mutex_lock(&q->mu);
+    size_t pos = 0;
+    job *j = find(q, id, NULL, &pos);
+    if (j != NULL && !j->running) {
+        unlink_queued(q, j);
+        pthread_mutex_unlock(&q->mu);
+        row_update(q, j, "cancelled", 0, wall_ms(), "cancelled by DELETE while queued", NULL,
+                   0);
+        free(j);
+        gp_log(s, GP_LOG_INFO, "event=job_cancelled job=%s was=queued", id);
+    } else if (j != NULL) {
+        atomic_store(&j->cancel, CANCEL_USER);
+        size_t len = 0;
+        char *doc = live_doc(j, 0, &len);
+        pthread_mutex_unlock(&q->mu);
+        return respond_doc(r, conn, 202, doc, len, id, "-");
+    } else {
+        pthread_mutex_unlock(&q->mu);
+    }
+    gp_job_row row;
+    memset(&row, 0, sizeof row);
+    enum MHD_Result ret = stored_job(s, r, conn, id, &row);
+    if (r->status != 0 || ret != MHD_YES)
+        return ret;
+    size_t len = 0;
+    char *doc = row_doc(&row, 0, &len);
+    int cancelled = strcmp(row.status, "cancelled") == 0;
+    gp_job_row_free(&row);
+    if (!cancelled && j == NULL) {
+        free(doc);
+        char msg[128];
+        snprintf(msg, sizeof msg, "the job has finished (%s); only queued or running jobs can "
+                                  "be cancelled",
+                 row.status);
+        return gp_http_error(r, conn, 409, "job_finished", msg);
+    }
+    return respond_doc(r, conn, 200, doc, len, id, "-");
+}
