@@ -38,7 +38,7 @@ all: $(API_LIB) $(CLI_BIN)
 API_TEST_SRC := $(sort $(wildcard tests/api/test_*.c))
 API_TEST_BIN := $(API_TEST_SRC:tests/api/%.c=$(BUILD)/tests/api/%)
 
-$(BUILD)/tests/api/test_%: $(BUILD)/tests/api/test_%.o $(API_LIB) $(CORE_LIB)
+$(BUILD)/tests/api/test_%: $(BUILD)/tests/api/test_%.o $(API_LIB) $(BUILD)/lib/libgplab.a $(CORE_LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ -o $@ -lcmocka $(LDLIBS_API)
 

@@ -28,6 +28,7 @@ typedef struct gp_server_config {
     const char *db_path;
     unsigned threads;            /**< MHD thread pool size = DB pool size */
     size_t max_body_bytes;
+    size_t max_upload_bytes;     /**< lab-data uploads (POST /v1/inverse-dynamics, /v1/comparisons) */
     unsigned max_connections;
     long long cache_max_rows;
     size_t hot_cache_bytes;      /**< in-memory LRU of hot bodies; 0 = off */
@@ -75,6 +76,7 @@ enum gp_route_id {
     GP_ROUTE_METRICS,
     GP_ROUTE_WEB,       /**< the web page and its files (server/web.c) */
     GP_ROUTE_JOBS,      /**< /v1/jobs and /v1/jobs/{id} (server/jobs.c) */
+    GP_ROUTE_LAB,       /**< /v1/inverse-dynamics, /v1/comparisons (server/handlers_lab.c) */
     GP_ROUTE_OTHER,
     GP_ROUTE_COUNT
 };
@@ -116,6 +118,7 @@ typedef struct gp_req {
     int role;            /**< enum gp_role granted to this request */
     char *body;
     size_t body_len, body_cap;
+    size_t body_max;     /**< this route's body cap (set when the headers are routed) */
     int too_large;
     int out_format;      /**< gp_export_format asked for by format=, 0: by Accept */
 } gp_req;

@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "gp_api.h"
+#include "gp_lab_http.h"
 #include "gp_jobs.h"
 #include "gp_security.h"
 #include "gp_server.h"
@@ -256,6 +257,8 @@ const gp_route gp_routes[] = {
     {"POST", "/v1/jobs", GP_ROUTE_JOBS, 1, gp_h_jobs_post},
     {"GET", "/v1/jobs/*", GP_ROUTE_JOBS, 0, gp_h_job_get},
     {"DELETE", "/v1/jobs/*", GP_ROUTE_JOBS, 0, gp_h_job_delete},
+    {"POST", "/v1/inverse-dynamics", GP_ROUTE_LAB, GP_ROUTE_BODY_UPLOAD, gp_h_inverse_dynamics},
+    {"POST", "/v1/comparisons", GP_ROUTE_LAB, GP_ROUTE_BODY_UPLOAD, gp_h_comparisons},
     {"GET", "/v1/version", GP_ROUTE_VERSION, 0, h_version},
     {"GET", "/v1/openapi.json", GP_ROUTE_OPENAPI, 0, h_openapi},
     {"GET", "/metrics", GP_ROUTE_METRICS, 0, h_metrics},

@@ -233,23 +233,24 @@ static enum MHD_Result dispatch_headers(gp_server *s, gp_req *r, struct MHD_Conn
         return aret;
     if (!found->has_body)
         return MHD_YES;
+    /* has_body 2 (GP_ROUTE_BODY_UPLOAD): lab uploads, own cap, handler checks the type */
+    r->body_max = found->has_body == 2 ? s->cfg->max_upload_bytes : s->cfg->max_body_bytes;
 
     const char *cl = MHD_lookup_connection_value(conn, MHD_HEADER_KIND,
                                                  MHD_HTTP_HEADER_CONTENT_LENGTH);
     if (cl != NULL) {
         char *end;
         unsigned long long n = strtoull(cl, &end, 10);
-        if (*end != '\0' || n > s->cfg->max_body_bytes) {
+        if (*end != '\0' || n > r->body_max) {
             char msg[128];
-            snprintf(msg, sizeof msg, "request body larger than %zu bytes",
-                     s->cfg->max_body_bytes);
+            snprintf(msg, sizeof msg, "request body larger than %zu bytes", r->body_max);
             /* Refused before reading: MHD closes the connection after this. */
             return gp_http_error(r, conn, 413, "body_too_large", msg);
         }
     }
     const char *ct = MHD_lookup_connection_value(conn, MHD_HEADER_KIND,
                                                  MHD_HTTP_HEADER_CONTENT_TYPE);
-    if (!content_type_is_json(ct))
+    if (found->has_body != 2 && !content_type_is_json(ct))
         return gp_http_error(r, conn, 415, "unsupported_media_type",
                              "the body must be JSON: send Content-Type: application/json");
     return MHD_YES;
@@ -258,7 +259,8 @@ static enum MHD_Result dispatch_headers(gp_server *s, gp_req *r, struct MHD_Conn
 /** Collect a chunk of body, or discard it once beyond the limit. */
 static void take_body(gp_server *s, gp_req *r, const char *data, size_t n)
 {
-    size_t max = s->cfg->max_body_bytes;
+    (void)s;
+    size_t max = r->body_max;
     if (r->too_large || n > max - r->body_len) {
         r->too_large = 1;
         return;
@@ -312,7 +314,7 @@ enum MHD_Result gp_http_access(void *cls, struct MHD_Connection *conn, const cha
         return gp_http_error(r, conn, 503, "overloaded", "out of memory reading the body");
     if (r->too_large) {
         char msg[128];
-        snprintf(msg, sizeof msg, "request body larger than %zu bytes", s->cfg->max_body_bytes);
+        snprintf(msg, sizeof msg, "request body larger than %zu bytes", r->body_max);
         return gp_http_error(r, conn, 413, "body_too_large", msg);
     }
     const char *m = strcmp(method, "HEAD") == 0 ? "GET" : method;

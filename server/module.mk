@@ -15,7 +15,7 @@ $(BUILD)/gen/web_assets.o: $(BUILD)/gen/web_assets.c
 	$(CC) $(ALL_CFLAGS) -Iserver -c $< -o $@
 SERVER_OBJ += $(BUILD)/gen/web_assets.o
 
-$(SERVER_BIN): $(SERVER_OBJ) $(API_LIB) $(SOLVE_LIB) $(DB_LIB) $(CORE_LIB)
+$(SERVER_BIN): $(SERVER_OBJ) $(API_LIB) $(BUILD)/lib/libgplab.a $(SOLVE_LIB) $(DB_LIB) $(CORE_LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ -o $@ $(LDLIBS_SERVER)
 

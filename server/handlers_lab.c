@@ -1,0 +1,107 @@
+/**
+ * @file handlers_lab.c
+ * @brief POST /v1/inverse-dynamics and POST /v1/comparisons: the HTTP side
+ *        of api/lab_id.c and api/lab_compare.c (gp_lab_api.h).
+ *
+ * Results depend on uploaded patient data: never cached, served with
+ * Cache-Control: no-store. Bodies are collected by http.c, capped by
+ * --max-upload-bytes (413 beyond).
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gp_api.h"
+#include "gp_lab_api.h"
+#include "gp_lab_http.h"
+#include "gp_server.h"
+
+#define MAX_PARAMS 32
+
+static enum MHD_Result lab_error(gp_req *r, struct MHD_Connection *conn, const gp_api_error *e)
+{
+    size_t len = 0;
+    char *body = gp_api_error_json(e, &len);
+    if (body == NULL)
+        return MHD_NO;
+    const char *const hdr[] = {MHD_HTTP_HEADER_CACHE_CONTROL, "no-store", NULL};
+    return gp_http_respond(r, conn, e->http_status, "application/json", body, len, hdr);
+}
+
+static enum MHD_Result lab_ok(gp_req *r, struct MHD_Connection *conn, char *body, size_t len)
+{
+    const char *const hdr[] = {MHD_HTTP_HEADER_CACHE_CONTROL, "no-store", NULL};
+    return gp_http_respond(r, conn, 200, "application/json", body, len, hdr);
+}
+
+typedef struct params {
+    gp_api_kv kv[MAX_PARAMS];
+    size_t n;
+    int overflow;
+} params;
+
+static enum MHD_Result collect(void *cls, enum MHD_ValueKind kind, const char *key,
+                               const char *value)
+{
+    params *p = cls;
+    (void)kind;
+    if (p->n == MAX_PARAMS) {
+        p->overflow = 1;
+        return MHD_NO;
+    }
+    p->kv[p->n].key = key;
+    p->kv[p->n].value = value;
+    p->n++;
+    return MHD_YES;
+}
+
+enum MHD_Result gp_h_inverse_dynamics(gp_server *s, gp_req *r, struct MHD_Connection *conn)
+{
+    const char *ct = MHD_lookup_connection_value(conn, MHD_HEADER_KIND,
+                                                 MHD_HTTP_HEADER_CONTENT_TYPE);
+    gp_lab_api_kind kind;
+    if (gp_lab_api_kind_from_content_type(ct, &kind) != 0)
+        return gp_http_error(r, conn, 415, "unsupported_media_type",
+                             "send the trial as Content-Type: application/json, text/csv or "
+                             "application/x-c3d (or application/octet-stream for C3D)");
+    if (r->body == NULL || r->body_len == 0)
+        return gp_http_error(r, conn, 400, "empty_body", "the request has no body");
+    params p;
+    memset(&p, 0, sizeof p);
+    MHD_get_connection_values(conn, MHD_GET_ARGUMENT_KIND, collect, &p);
+    if (p.overflow)
+        return gp_http_error(r, conn, 422, "too_many_fields", "too many query parameters");
+    char *out = NULL;
+    size_t len = 0;
+    gp_api_error e;
+    if (gp_lab_api_inverse_dynamics(r->body, r->body_len, kind, p.kv, p.n, &out, &len, &e) !=
+        GP_OK) {
+        if (e.http_status >= 500)
+            gp_log(s, GP_LOG_ERROR, "event=inverse_dynamics_failed %s", e.message);
+        return lab_error(r, conn, &e);
+    }
+    return lab_ok(r, conn, out, len);
+}
+
+enum MHD_Result gp_h_comparisons(gp_server *s, gp_req *r, struct MHD_Connection *conn)
+{
+    if (MHD_get_connection_values(conn, MHD_GET_ARGUMENT_KIND, NULL, NULL) > 0)
+        return gp_http_error(r, conn, 422, "unknown_field",
+                             "POST /v1/comparisons takes its fields in the JSON body");
+    const char *ct = MHD_lookup_connection_value(conn, MHD_HEADER_KIND,
+                                                 MHD_HTTP_HEADER_CONTENT_TYPE);
+    gp_lab_api_kind kind;
+    if (gp_lab_api_kind_from_content_type(ct, &kind) != 0 || kind != GP_LAB_API_JSON)
+        return gp_http_error(r, conn, 415, "unsupported_media_type",
+                             "the body must be JSON: send Content-Type: application/json");
+    char *out = NULL;
+    size_t len = 0;
+    gp_api_error e;
+    const char *body = r->body != NULL ? r->body : "";
+    if (gp_lab_api_compare(body, r->body_len, &out, &len, &e) != GP_OK) {
+        if (e.http_status >= 500)
+            gp_log(s, GP_LOG_ERROR, "event=comparison_failed %s", e.message);
+        return lab_error(r, conn, &e);
+    }
+    return lab_ok(r, conn, out, len);
+}
