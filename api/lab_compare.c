@@ -21,6 +21,7 @@
 #include "gp_stats.h"
 #include "gp_units.h"
 #include "gp_zhao.h"
+#include "json_body.h"
 
 #define PRED_SAMPLES 1001
 #define NAME_MAX_LEN 64
@@ -206,14 +207,9 @@ gp_status gp_lab_api_compare(const char *body, size_t len, char **out, size_t *o
         gp_api_error_set(err, 500, "internal", NULL, "internal error: bad arguments");
         return GP_EINVAL;
     }
-    json_error_t jerr;
-    json_t *root = json_loadb(body, len, JSON_REJECT_DUPLICATES, &jerr);
-    if (root == NULL) {
-        gp_api_error_set(err, 400, "malformed_json", NULL,
-                         "malformed JSON at line %d, column %d: %.120s", jerr.line, jerr.column,
-                         jerr.text);
+    json_t *root = gp_api_json_load(body, len, 1, err);
+    if (root == NULL)
         return GP_EINVAL;
-    }
     gp_status st = GP_EINVAL;
     json_t *person = NULL, *doc = NULL, *vars = NULL, *skipped = NULL, *predicted = NULL;
     double *x = NULL, *meas = NULL, *pred = NULL;

@@ -26,6 +26,7 @@
 #include "gp_lab.h"
 #include "gp_lab_api.h"
 #include "gp_units.h"
+#include "json_body.h"
 
 enum { P_HIP = 0, P_KNEE, P_ANKLE, P_META, NPTS };
 static const char *const PT_NAME[NPTS] = {"hip", "knee", "ankle", "meta"};
@@ -294,14 +295,9 @@ static gp_status json_segment(const json_t *seg, const char *name, gp_segment *s
 static gp_status from_json(const char *body, size_t len, id_opts *o, trial2 *t,
                            gp_api_error *err)
 {
-    json_error_t jerr;
-    json_t *root = json_loadb(body, len, JSON_REJECT_DUPLICATES, &jerr);
-    if (root == NULL) {
-        gp_api_error_set(err, 400, "malformed_json", NULL,
-                         "malformed JSON at line %d, column %d: %.120s", jerr.line, jerr.column,
-                         jerr.text);
+    json_t *root = gp_api_json_load(body, len, 1, err);
+    if (root == NULL)
         return GP_EINVAL;
-    }
     gp_status st = GP_EINVAL;
     if (!json_is_object(root)) {
         gp_api_error_set(err, 422, "invalid_body", NULL, "the body must be a JSON object");

@@ -11,6 +11,7 @@
 #include <jansson.h>
 
 #include "gp_api_records.h"
+#include "json_body.h"
 
 int gp_api_id_valid(const char *s)
 {
@@ -55,15 +56,10 @@ gp_status gp_api_parse_record_json(const char *body, size_t len, gp_api_record_r
         gp_api_error_set(err, 500, "internal", NULL, "internal error: no body");
         return GP_EINVAL;
     }
-    json_error_t jerr;
-    json_t *root = json_loadb(body, len, JSON_REJECT_DUPLICATES, &jerr);
-    if (root == NULL) {
-        /* position only: jansson's text quotes the body, which holds ids */
-        gp_api_error_set(err, 400, "malformed_json", NULL,
-                         "malformed JSON (or a repeated key) at line %d, column %d", jerr.line,
-                         jerr.column);
+    /* position only: jansson's text quotes the body, which holds ids */
+    json_t *root = gp_api_json_load(body, len, 0, err);
+    if (root == NULL)
         return GP_EINVAL;
-    }
     gp_api_record_request r;
     memset(&r, 0, sizeof r);
     gp_status st = GP_OK;

@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "gp_api_ren.h"
+#include "json_body.h"
 
 enum { F_SPEED, F_PERIOD, F_DS, F_MASS, F_HEIGHT, F_STARTS, F_SEED, F_EVALS, F_SAMPLES, F_N };
 
@@ -90,14 +91,9 @@ gp_status gp_api_ren_parse_json(const char *body, size_t len, gp_api_ren_request
         gp_api_error_set(err, 500, "internal", NULL, "internal error: no body");
         return GP_EINVAL;
     }
-    json_error_t jerr;
-    json_t *root = json_loadb(body, len, JSON_REJECT_DUPLICATES, &jerr);
-    if (root == NULL) {
-        gp_api_error_set(err, 400, "malformed_json", NULL,
-                         "malformed JSON at line %d, column %d: %.120s", jerr.line,
-                         jerr.column, jerr.text);
+    json_t *root = gp_api_json_load(body, len, 1, err);
+    if (root == NULL)
         return GP_EINVAL;
-    }
     gp_status st = GP_EINVAL;
     gp_api_ren_request r;
     memset(&r, 0, sizeof r);

@@ -17,6 +17,7 @@
 
 #include "gp_api.h"
 #include "gp_units.h"
+#include "json_body.h"
 
 enum field_id {
     F_LEG_M = 0,
@@ -246,6 +247,24 @@ static gp_status wrong_type(int id, gp_api_error *err)
     return GP_EINVAL;
 }
 
+json_t *gp_api_json_load(const char *body, size_t len, int quote_parser_text,
+                         gp_api_error *err)
+{
+    json_error_t jerr;
+    json_t *root = json_loadb(body, len, JSON_REJECT_DUPLICATES, &jerr);
+    if (root == NULL) {
+        if (quote_parser_text)
+            gp_api_error_set(err, 400, "malformed_json", NULL,
+                             "malformed JSON at line %d, column %d: %.120s", jerr.line,
+                             jerr.column, jerr.text);
+        else
+            gp_api_error_set(err, 400, "malformed_json", NULL,
+                             "malformed JSON (or a repeated key) at line %d, column %d",
+                             jerr.line, jerr.column);
+    }
+    return root;
+}
+
 gp_status gp_api_parse_json(const char *body, size_t len, gp_api_request *out,
                             gp_api_error *err)
 {
@@ -253,14 +272,9 @@ gp_status gp_api_parse_json(const char *body, size_t len, gp_api_request *out,
         gp_api_error_set(err, 500, "internal", NULL, "internal error: no body");
         return GP_EINVAL;
     }
-    json_error_t jerr;
-    json_t *root = json_loadb(body, len, JSON_REJECT_DUPLICATES, &jerr);
-    if (root == NULL) {
-        gp_api_error_set(err, 400, "malformed_json", NULL,
-                         "malformed JSON at line %d, column %d: %.120s", jerr.line,
-                         jerr.column, jerr.text);
+    json_t *root = gp_api_json_load(body, len, 1, err);
+    if (root == NULL)
         return GP_EINVAL;
-    }
     gp_status st = GP_OK;
     if (!json_is_object(root)) {
         gp_api_error_set(err, 422, "invalid_body", NULL,
