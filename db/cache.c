@@ -26,6 +26,7 @@
 #include <sqlite3.h>
 
 #include "gp_db.h"
+#include "pool.h"
 
 /** A hit refreshes last_used only when it is older than this [ms]. */
 #define TOUCH_INTERVAL_MS 1000
@@ -78,10 +79,8 @@ typedef struct pending {
 
 struct gp_db {
     conn *conns;
-    conn **free_list; /**< stack of idle connections */
-    unsigned nconns, nfree;
-    pthread_mutex_t lock;
-    pthread_cond_t idle;
+    unsigned nconns;
+    gp_db_pool pool; /**< the idle ones among conns */
     long long max_rows;
     atomic_llong rows;
 
@@ -251,16 +250,12 @@ gp_db_status gp_db_open(const gp_db_config *cfg, gp_db **out, char *errbuf, size
         return GP_DB_ERROR;
     }
     db->conns = calloc(cfg->connections, sizeof *db->conns);
-    db->free_list = calloc(cfg->connections, sizeof *db->free_list);
-    if (db->conns == NULL || db->free_list == NULL) {
+    if (db->conns == NULL || gp_db_pool_init(&db->pool, cfg->connections) != 0) {
         free(db->conns);
-        free(db->free_list);
         free(db);
         snprintf(errbuf, errlen, "out of memory");
         return GP_DB_ERROR;
     }
-    pthread_mutex_init(&db->lock, NULL);
-    pthread_cond_init(&db->idle, NULL);
     pthread_mutex_init(&db->qlock, NULL);
     pthread_cond_init(&db->qwork, NULL);
     pthread_cond_init(&db->qroom, NULL);
@@ -271,7 +266,7 @@ gp_db_status gp_db_open(const gp_db_config *cfg, gp_db **out, char *errbuf, size
             return GP_DB_ERROR;
         }
         db->nconns = i + 1;
-        db->free_list[db->nfree++] = &db->conns[i];
+        gp_db_pool_give(&db->pool, &db->conns[i]);
     }
     conn *c = &db->conns[0];
     long long rows = 0;
@@ -315,30 +310,14 @@ void gp_db_close(gp_db *db)
     pthread_cond_destroy(&db->qroom);
     pthread_cond_destroy(&db->qwork);
     pthread_mutex_destroy(&db->qlock);
-    pthread_cond_destroy(&db->idle);
-    pthread_mutex_destroy(&db->lock);
+    gp_db_pool_destroy(&db->pool);
     free(db->conns);
-    free(db->free_list);
     free(db);
 }
 
-static conn *acquire(gp_db *db)
-{
-    pthread_mutex_lock(&db->lock);
-    while (db->nfree == 0)
-        pthread_cond_wait(&db->idle, &db->lock);
-    conn *c = db->free_list[--db->nfree];
-    pthread_mutex_unlock(&db->lock);
-    return c;
-}
+static conn *acquire(gp_db *db) { return gp_db_pool_take(&db->pool); }
 
-static void release(gp_db *db, conn *c)
-{
-    pthread_mutex_lock(&db->lock);
-    db->free_list[db->nfree++] = c;
-    pthread_cond_signal(&db->idle);
-    pthread_mutex_unlock(&db->lock);
-}
+static void release(gp_db *db, conn *c) { gp_db_pool_give(&db->pool, c); }
 
 /* ---- write-behind -------------------------------------------------------- */
 

@@ -14,6 +14,7 @@
 #include <sqlite3.h>
 
 #include "gp_records.h"
+#include "pool.h"
 
 static const char *const MIGRATIONS[GP_REC_SCHEMA_VERSION] = {
     "CREATE TABLE api_keys ("
@@ -107,10 +108,8 @@ typedef struct conn {
 
 struct gp_rec {
     conn *conns;
-    conn **free_list;
-    unsigned nconns, nfree;
-    pthread_mutex_t lock;
-    pthread_cond_t idle;
+    unsigned nconns;
+    gp_db_pool pool; /* the idle ones among conns */
     /* One writer at a time inside the process: connections of one pool
      * queue here instead of in SQLite's sleeping busy handler. */
     pthread_mutex_t wlock;
@@ -351,11 +350,8 @@ gp_rec_status gp_rec_open(const gp_rec_config *cfg, gp_rec **out, char *errbuf, 
         return GP_REC_ERROR;
     }
     db->conns = calloc(cfg->connections, sizeof *db->conns);
-    db->free_list = calloc(cfg->connections, sizeof *db->free_list);
-    pthread_mutex_init(&db->lock, NULL);
-    pthread_cond_init(&db->idle, NULL);
     pthread_mutex_init(&db->wlock, NULL);
-    if (db->conns == NULL || db->free_list == NULL) {
+    if (db->conns == NULL || gp_db_pool_init(&db->pool, cfg->connections) != 0) {
         gp_rec_close(db);
         snprintf(errbuf, errlen, "out of memory");
         return GP_REC_ERROR;
@@ -367,7 +363,7 @@ gp_rec_status gp_rec_open(const gp_rec_config *cfg, gp_rec **out, char *errbuf, 
             return s;
         }
         db->nconns = i + 1;
-        db->free_list[db->nfree++] = &db->conns[i];
+        gp_db_pool_give(&db->pool, &db->conns[i]);
     }
     *out = db;
     return GP_REC_OK;
@@ -379,31 +375,15 @@ void gp_rec_close(gp_rec *db)
         return;
     for (unsigned i = 0; i < db->nconns; i++)
         conn_close(&db->conns[i]);
-    pthread_cond_destroy(&db->idle);
-    pthread_mutex_destroy(&db->lock);
+    gp_db_pool_destroy(&db->pool);
     pthread_mutex_destroy(&db->wlock);
     free(db->conns);
-    free(db->free_list);
     free(db);
 }
 
-static conn *acquire(gp_rec *db)
-{
-    pthread_mutex_lock(&db->lock);
-    while (db->nfree == 0)
-        pthread_cond_wait(&db->idle, &db->lock);
-    conn *c = db->free_list[--db->nfree];
-    pthread_mutex_unlock(&db->lock);
-    return c;
-}
+static conn *acquire(gp_rec *db) { return gp_db_pool_take(&db->pool); }
 
-static void release(gp_rec *db, conn *c)
-{
-    pthread_mutex_lock(&db->lock);
-    db->free_list[db->nfree++] = c;
-    pthread_cond_signal(&db->idle);
-    pthread_mutex_unlock(&db->lock);
-}
+static void release(gp_rec *db, conn *c) { gp_db_pool_give(&db->pool, c); }
 
 /** A connection for a write: in-process writers queue on wlock. */
 static conn *acquire_w(gp_rec *db)
