@@ -7,6 +7,10 @@
  * so the server does every conversion. Plots use the API's series as they
  * come; the absolute/normalised toggle asks the API again with
  * normalisation=body_mass.
+ *
+ * Measured curves (a CSV or JSON file) are posted to /v1/comparisons with
+ * the inputs of the plots on screen; the API's agreement statistics fill
+ * the table and the measured points are drawn over the matching plots.
  */
 (function () {
   'use strict';
@@ -32,6 +36,8 @@
   var last = null;         /* {query, doc, shown: {leg, mass, cad}} of the plots on screen */
   var plots = [];          /* GPPlot handles */
   var cursorIndex = -1;
+  var measured = null;     /* {file, series} as read from the file */
+  var comparison = null;   /* the /v1/comparisons answer for measured and last */
 
   function $(id) { return document.getElementById(id); }
 
@@ -99,6 +105,13 @@
     return q.join('&');
   }
 
+  /* the form's numbers keyed by the API's field names, for JSON bodies */
+  function inputs() {
+    var o = {};
+    FIELDS.forEach(function (f) { o[$(f.unit).value] = Number(parseNumber($(f.id).value).text); });
+    return o;
+  }
+
   function status(msg) { $('status').textContent = msg || '\u00a0'; }
 
   function fieldOfApi(name) {
@@ -126,12 +139,14 @@
           return;
         }
         last = {
-          query: q, doc: r.doc,
+          query: q, doc: r.doc, inputs: inputs(),
           shown: FIELDS.map(function (f) { return parseNumber($(f.id).value).text + ' ' + unitLabel(f); })
         };
+        comparison = null;
         render();
         status('Predicted: ' + PLOTS.length + ' plots, ' + r.doc.options.samples + ' samples each.');
         setExports(true);
+        if (measured) compare();
         if (focusResults) {
           /* on a tablet the plots are below the form: bring them up */
           var top = $('results').getBoundingClientRect().top;
@@ -175,8 +190,11 @@
         { name: 'Left', cls: 'left', key: 'left.' + key, values: s.left[key] },
         { name: 'Right', cls: 'right', key: 'right.' + key, values: s.right[key] }
       ];
+      var overlays = overlayFor(p, n, ev);
+      if (overlays.length) fig.setAttribute('aria-label', p.title + ' [' + unit + '], with ' +
+        overlays[0].name.toLowerCase() + '. Arrow keys move the readout.');
       var h = GPPlot.create(box, {
-        id: p.id, title: p.title, yLabel: p.yLabel, unit: unit, x: x, series: series,
+        id: p.id, title: p.title, yLabel: p.yLabel, unit: unit, x: x, series: series, overlays: overlays,
         shade: shade, markers: markers, onCursor: setCursor
       });
       fig.addEventListener('keydown', function (e) {
@@ -189,8 +207,9 @@
         e.preventDefault();
         setCursor(i);
       });
-      return { handle: h, out: out, series: series, unit: unit, x: x };
+      return { handle: h, out: out, series: series, overlays: overlays, unit: unit, x: x };
     });
+    $('legend-measured').className = 'mkey' + (plots.some(function (p) { return p.overlays.length; }) ? ' on' : '');
     fillPrintHead();
     if (cursorIndex >= x.length) cursorIndex = -1;
     if (cursorIndex >= 0) setCursor(cursorIndex);
@@ -198,13 +217,219 @@
 
   function num(v) { return (Math.abs(v) < 5e-4 ? 0 : v).toFixed(Math.abs(v) >= 100 ? 0 : 1).replace('-', '\u2212'); }
 
+  /* linear interpolation of a measured overlay at xq (% of the plot's cycle); null outside or in a gap */
+  function interp(o, xq) {
+    for (var k = 1; k < o.x.length; k++) {
+      var a = o.x[k - 1], b = o.x[k], va = o.values[k - 1], vb = o.values[k];
+      if (a === null || b === null || va === null || vb === null) continue;
+      if (xq >= a && xq <= b) return b > a ? va + (vb - va) * (xq - a) / (b - a) : va;
+    }
+    return null;
+  }
+
   function setCursor(i) {
     cursorIndex = i;
     plots.forEach(function (p) {
       p.handle.setCursor(i);
+      var m = p.overlays.length ? interp(p.overlays[0], p.x[i]) : null;
       p.out.textContent = p.x[i].toFixed(0) + ' % cycle \u2014 L ' + num(p.series[0].values[i]) + ', R ' +
-        num(p.series[1].values[i]) + ' ' + p.unit;
+        num(p.series[1].values[i]) + (m === null ? '' : ', M ' + num(m)) + ' ' + p.unit;
     });
+  }
+
+  /* ---- measured curves -------------------------------------------------- */
+
+  var UNIT_SUFFIXES = ['Nm_per_kg', 'percent_bw', 'deg', 'rad', 'Nm', 'N'];
+  function splitName(name) {
+    for (var k = 0; k < UNIT_SUFFIXES.length; k++) {
+      var u = UNIT_SUFFIXES[k];
+      if (name.length > u.length + 1 && name.slice(-(u.length + 1)) === '_' + u)
+        return { base: name.slice(0, -(u.length + 1)), unit: u };
+    }
+    return { base: name, unit: '' };
+  }
+  function plotOfBase(base) {
+    for (var k = 0; k < PLOTS.length; k++) if (PLOTS[k].base === base) return PLOTS[k];
+    return null;
+  }
+
+  /* the measured curve of plot p (as an overlay spec), if the comparison has one in the plot's unit */
+  function overlayFor(p, normalisation, ev) {
+    if (!comparison || !measured) return [];
+    var want = suffix(p.kind, normalisation);
+    var v = comparison.variables.filter(function (c) { return splitName(c.name).base === p.base; })[0];
+    if (!v) return [];
+    var u = splitName(v.name).unit, scale = 1;
+    if (u === 'rad' && want === 'deg') scale = 180 / Math.PI;
+    else if (u !== want) return [];
+    var raw = measured.series[v.name], pc = comparison.predicted.percent_cycle;
+    var vals = raw.map(function (y) { return typeof y === 'number' ? y * scale : null; });
+    var xs = pc.slice();
+    var side = comparison.side;
+    if (side === 'right') {
+      /* the right cycle starts at the right heel strike: move it onto the left-based axis, broken where it wraps */
+      var off = ev.right_heel_strike * 100, a = [], b = [], va = [], vb = [];
+      xs.forEach(function (xx, k) {
+        var s = xx + off;
+        if (s <= 100 && !(s === 100 && k === 0)) { a.push(s); va.push(vals[k]); } else { b.push(s - 100); vb.push(vals[k]); }
+      });
+      xs = b.concat([null], a);
+      vals = vb.concat([null], va);
+    }
+    return [{ name: 'Measured (' + side + ', ' + measured.file + ')', cls: 'mcurve ' + side, key: 'measured.' + v.name,
+      x: xs, values: vals }];
+  }
+
+  function mErr(msg) {
+    $('measured-error').textContent = msg || '';
+    if (msg) $('measured-file').setAttribute('aria-invalid', 'true');
+    else $('measured-file').removeAttribute('aria-invalid');
+  }
+  function mHint(msg) { $('measured-hint').textContent = msg || '\u00a0'; }
+
+  /* a number, null for a missing value, or the text as it is (the API names the column and row) */
+  function cell(t) {
+    t = t.trim().replace(/^"(.*)"$/, '$1').trim();
+    if (t === '' || /^(nan|null|na)$/i.test(t)) return null;
+    if (/^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$/.test(t)) return Number(t);
+    return t;
+  }
+
+  /* CSV (header row: percent_cycle and <variable>_<unit> columns) or JSON (a series object, a
+     /v1/comparisons body, or a /v1/inverse-dynamics answer with its cycle) -> {series, side} */
+  function parseMeasured(name, text) {
+    text = text.replace(/^\ufeff/, '');
+    var t = text.trim();
+    if (/\.json$/i.test(name) || t.charAt(0) === '{') {
+      var doc;
+      try { doc = JSON.parse(t); } catch (e) { throw new Error(name + ' is not valid JSON: ' + e.message); }
+      if (!doc || typeof doc !== 'object' || Array.isArray(doc)) throw new Error(name + ': expected a JSON object of series.');
+      if (doc.cycle !== undefined) {
+        if (!doc.cycle) throw new Error(name + ': the inverse dynamics has no full cycle (cycle is null).');
+        return { series: doc.cycle, side: doc.cycle.side };
+      }
+      if (doc.series && typeof doc.series === 'object') return { series: doc.series, side: doc.side };
+      return { series: doc, side: doc.side };
+    }
+    var lines = t.split(/\r?\n/).filter(function (l) { return l.trim() !== '' && l.charAt(0) !== '#'; });
+    if (lines.length < 2) throw new Error(name + ': expected a header row and rows of numbers.');
+    var sep = lines[0].indexOf(',') >= 0 ? ',' : lines[0].indexOf(';') >= 0 ? ';' : '\t';
+    var head = lines[0].split(sep).map(function (h) { return h.trim().replace(/^"(.*)"$/, '$1').trim(); });
+    var series = {};
+    head.forEach(function (h, k) {
+      if (!h) throw new Error(name + ': column ' + (k + 1) + ' of the header has no name.');
+      if (Object.prototype.hasOwnProperty.call(series, h)) throw new Error(name + ': column ' + h + ' appears twice.');
+      series[h] = [];
+    });
+    for (var r = 1; r < lines.length; r++) {
+      var cells = lines[r].split(sep);
+      if (cells.length !== head.length)
+        throw new Error(name + ': row ' + r + ' has ' + cells.length + ' values; the header has ' + head.length + ' columns.');
+      cells.forEach(function (c, k) { series[head[k]].push(cell(c)); });
+    }
+    return { series: series };
+  }
+
+  function compare() {
+    if (!last || !measured) return Promise.resolve();
+    var body = {};
+    Object.keys(last.inputs).forEach(function (k) { body[k] = last.inputs[k]; });
+    body.side = $('measured-side').value;
+    body.series = measured.series;
+    mHint('Comparing ' + measured.file + '\u2026');
+    return fetch('/v1/comparisons', {
+      method: 'POST', headers: { 'Content-Type': 'application/json', Accept: 'application/json' },
+      body: JSON.stringify(body)
+    }).then(function (res) {
+      return res.json().then(function (doc) { return { ok: res.ok, doc: doc }; });
+    }).then(function (r) {
+      if (!r.ok) {
+        var e = r.doc && r.doc.error ? r.doc.error : { message: 'The comparison failed.' };
+        comparison = null;
+        render();
+        showAgreement();
+        mErr(e.message);
+        mHint(measured.file + ': not compared.');
+        status('Not compared: ' + e.message);
+        return;
+      }
+      comparison = r.doc;
+      mErr('');
+      render();
+      showAgreement();
+      var k = comparison.variables.length;
+      mHint(measured.file + ': ' + k + ' variable' + (k === 1 ? '' : 's') + ' compared, ' + comparison.side + ' side.');
+      status('Compared ' + k + ' measured curve' + (k === 1 ? '' : 's') + ' with the prediction.');
+    }).catch(function () { mHint('\u00a0'); status('The daemon did not answer; try again.'); });
+  }
+
+  function fix(v, d) { return (Math.abs(v) < 0.5 * Math.pow(10, -d) ? 0 : v).toFixed(d).replace('-', '\u2212'); }
+
+  function showAgreement() {
+    var sec = $('agreement'), tb = $('agreement-table').tBodies[0];
+    tb.textContent = '';
+    if (!comparison) { sec.hidden = true; return; }
+    var drawn = {};
+    plots.forEach(function (p) { p.overlays.forEach(function (o) { drawn[o.key.replace(/^measured\./, '')] = 1; }); });
+    comparison.variables.forEach(function (v) {
+      var tr = document.createElement('tr');
+      tr.setAttribute('data-variable', v.name);
+      var sp = splitName(v.name), pl = plotOfBase(sp.base), unit = prettyUnit(v.unit);
+      function td(txt, cls, attr) {
+        var c = document.createElement(cls === 'h' ? 'th' : 'td');
+        if (cls === 'h') c.scope = 'row'; else if (cls) c.className = cls;
+        c.textContent = txt;
+        if (attr) Object.keys(attr).forEach(function (a) { c.setAttribute(a, attr[a]); });
+        tr.appendChild(c);
+        return c;
+      }
+      var th = td((pl ? pl.title : sp.base) + ' ', 'h');
+      var sub = document.createElement('span');
+      sub.className = 'sub';
+      sub.textContent = v.name + (drawn[v.name] ? '' : ' (not drawn: the plot is in another unit)');
+      th.appendChild(sub);
+      td(fix(v.rmse, 2) + ' ' + unit, 'n rmse', { 'data-value': String(v.rmse) });
+      td(fix(v.rrmse_percent, 1) + ' %', 'n rrmse', { 'data-value': String(v.rrmse_percent) });
+      td(v.rho === null ? '\u2013' : fix(v.rho, 3), 'n rho', { 'data-value': String(v.rho) });
+      var L = v.largest_difference;
+      td(fix(L.value, 2) + ' ' + unit + ' at ' + fix(L.percent_cycle, 0) + ' % cycle', 'n largest',
+        { 'data-value': String(L.value), 'data-percent-cycle': String(L.percent_cycle) });
+      tb.appendChild(tr);
+    });
+    $('agreement-source').textContent = measured.file + ', cycle from the ' + comparison.side + ' heel strike, ' +
+      comparison.points + ' points.';
+    var sk = comparison.skipped || [];
+    $('agreement-skipped').textContent = sk.length ? 'Not compared: ' + sk.map(function (s) {
+      return s.name + ' (' + s.reason + ')';
+    }).join('; ') + '.' : '';
+    sec.hidden = false;
+  }
+
+  function loadMeasured(file) {
+    mErr('');
+    return file.text().then(function (text) {
+      var m;
+      try { m = parseMeasured(file.name, text); } catch (e) {
+        measured = null; comparison = null; render(); showAgreement();
+        mErr(e.message); mHint(file.name + ': not read.');
+        return;
+      }
+      measured = { file: file.name, series: m.series };
+      if (m.side === 'left' || m.side === 'right') $('measured-side').value = m.side;
+      $('measured-clear').disabled = false;
+      return compare();
+    });
+  }
+
+  function clearMeasured() {
+    measured = null;
+    comparison = null;
+    $('measured-file').value = '';
+    $('measured-clear').disabled = true;
+    mErr('');
+    mHint('\u00a0');
+    if (last) render();
+    showAgreement();
   }
 
   function fillPrintHead() {
@@ -223,7 +448,8 @@
   /* ---- exports ---------------------------------------------------------- */
 
   function setExports(on) {
-    ['export-csv', 'export-sto', 'export-fhir', 'print'].forEach(function (id) { $(id).disabled = !on; });
+    ['export-csv', 'export-sto', 'export-fhir', 'print', 'measured-file', 'measured-side'].forEach(function (id) { $(id).disabled = !on; });
+    if (on && !measured) mHint('\u00a0');
   }
 
   function download(format) {
@@ -298,6 +524,12 @@
       $('patient-error').textContent = '';
       $('patient').removeAttribute('aria-invalid');
     });
+    $('measured-file').addEventListener('change', function () {
+      var f = $('measured-file').files[0];
+      if (f) loadMeasured(f);
+    });
+    $('measured-side').addEventListener('change', function () { if (measured) compare(); });
+    $('measured-clear').addEventListener('click', clearMeasured);
     window.addEventListener('beforeprint', function () { if (last) fillPrintHead(); });
 
     /* empty frames of the plots, so nothing moves when results arrive */

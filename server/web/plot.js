@@ -7,6 +7,10 @@
  *   id, title, yLabel,                       strings
  *   x: [..],                                 % of the cycle, one per sample
  *   series: [{name, cls, values: [..]}],     one polyline each (same length as x)
+ *   overlays: [{name, cls, key, x: [..], values: [..]}]
+ *                                            optional (measured curves): their own
+ *                                            % cycle points; a null value or NaN
+ *                                            breaks the line; points marked when few
  *   shade: [[x0, x1], ...],                  double-support bands (% cycle)
  *   markers: [{x, label}],                   toe-off lines (% cycle)
  *   unit,                                    for the readout
@@ -51,8 +55,13 @@
     host.textContent = '';
     var x = spec.x, n = x.length;
     var lo = Infinity, hi = -Infinity;
-    spec.series.forEach(function (s) {
-      s.values.forEach(function (v) { if (v < lo) lo = v; if (v > hi) hi = v; });
+    var overlays = spec.overlays || [];
+    spec.series.concat(overlays).forEach(function (s) {
+      s.values.forEach(function (v) {
+        if (v === null || !isFinite(v)) return;
+        if (v < lo) lo = v;
+        if (v > hi) hi = v;
+      });
     });
     /* show zero when it is near the data */
     if (lo > 0 && lo < hi - lo) lo = 0;
@@ -66,7 +75,8 @@
 
     var svg = el('svg', {
       viewBox: '0 0 ' + W + ' ' + H, 'class': 'plot', role: 'img',
-      'aria-label': spec.title + ', left and right, over the gait cycle, in ' + spec.unit,
+      'aria-label': spec.title + ', left and right' +
+        overlays.map(function (o) { return ', ' + o.name; }).join('') + ', over the gait cycle, in ' + spec.unit,
       preserveAspectRatio: 'xMidYMid meet', focusable: 'false'
     }, host);
     el('title', {}, svg).textContent = spec.title + ' [' + spec.unit + ']';
@@ -102,6 +112,29 @@
       var pts = [];
       for (var i = 0; i < n; i++) pts.push(sx(x[i]).toFixed(2) + ',' + sy(s.values[i]).toFixed(2));
       el('polyline', { points: pts.join(' '), 'class': 'curve ' + s.cls, 'data-series': s.key || s.name }, svg);
+    });
+
+    /* measured curves: own x, broken at missing values, on top of the prediction */
+    overlays.forEach(function (o) {
+      var g = el('g', { 'class': 'overlay ' + o.cls, 'data-series': o.key || o.name }, svg);
+      el('title', {}, g).textContent = o.name;
+      var segs = [], cur = [];
+      for (var i = 0; i < o.x.length; i++) {
+        var v = o.values[i];
+        if (v === null || !isFinite(v) || o.x[i] === null) { if (cur.length) segs.push(cur); cur = []; continue; }
+        cur.push([sx(o.x[i]), sy(v)]);
+      }
+      if (cur.length) segs.push(cur);
+      segs.forEach(function (sg) {
+        el('polyline', { points: sg.map(function (q) { return q[0].toFixed(2) + ',' + q[1].toFixed(2); }).join(' '),
+          'class': 'meas' }, g);
+      });
+      var total = segs.reduce(function (a, sg) { return a + sg.length; }, 0);
+      if (total <= 60) {
+        segs.forEach(function (sg) {
+          sg.forEach(function (q) { el('circle', { cx: q[0].toFixed(2), cy: q[1].toFixed(2), r: 2.6, 'class': 'mpt' }, g); });
+        });
+      }
     });
 
     var cursor = el('g', { 'class': 'cursor', visibility: 'hidden' }, svg);

@@ -413,6 +413,86 @@ async function main() {
       assert(o2 <= 0, 'tablet horizontal overflow ' + o2);
     });
 
+    /* Measured curves: the prediction's own left knee flexion at every 5 % of the cycle plus
+     * OFFSET deg. Predicted minus measured is -OFFSET at every point, so the RMSE is OFFSET
+     * up to the interpolation of the comparison's prediction (a fine periodic grid) at points
+     * that are samples of /v1/predictions: within 1e-3 deg here. The table shows 2 decimals. */
+    const OFFSET = 5;
+    await check('measured_csv_overlays_the_knee_plot_and_fills_the_table', async () => {
+      const doc = await (await fetch(base + '/v1/predictions?leg_length_cm=92&body_mass_kg=72&cadence_steps_per_min=110')).json();
+      const knee = doc.series.left.knee_flexion_deg;
+      const rows = ['percent_cycle,knee_flexion_deg'];
+      for (let i = 0; i <= 100; i += 5) rows.push(i + ',' + (knee[i] + OFFSET).toFixed(6));
+      const before = await boxes(page);
+      await page.setInputFiles('#measured-file', { name: 'knee.csv', mimeType: 'text/csv', buffer: Buffer.from(rows.join('\n') + '\n') });
+      const resp = await page.waitForResponse((r) => r.url().endsWith('/v1/comparisons'));
+      assert(resp.ok(), 'comparison ' + resp.status());
+      const sent = JSON.parse(resp.request().postData());
+      assert(sent.leg_length_cm === 92 && sent.body_mass_kg === 72 && sent.cadence_steps_per_min === 110 &&
+        sent.side === 'left' && sent.series.knee_flexion_deg.length === 21, 'body ' + JSON.stringify(sent).slice(0, 200));
+      await page.waitForSelector('#agreement-table tbody tr');
+      const ov = await page.evaluate(() => Array.from(document.querySelectorAll('#plots .overlay')).map((g) => ({
+        plot: g.closest('figure').id, key: g.getAttribute('data-series'),
+        points: Array.from(g.querySelectorAll('polyline.meas')).reduce((a, p) => a + p.getAttribute('points').trim().split(/\s+/).length, 0),
+        label: g.closest('svg').getAttribute('aria-label'), fig: g.closest('figure').getAttribute('aria-label')
+      })));
+      assert(ov.length === 1 && ov[0].plot === 'plot-knee-angle' && ov[0].key === 'measured.knee_flexion_deg', 'overlay ' + JSON.stringify(ov));
+      assert(ov[0].points === 21, 'overlay points ' + ov[0].points);
+      assert(/Measured \(left, knee\.csv\)/.test(ov[0].label) && /measured/.test(ov[0].fig), 'labels: ' + ov[0].label + ' / ' + ov[0].fig);
+      // the predicted curves are untouched
+      const plots = await plotCounts(page);
+      assert(plots.every((p) => p.curves.length === 2 && p.curves.every((c) => c === SAMPLES)), 'predicted curves');
+      assert(await page.isVisible('#legend-measured'), 'legend entry');
+      const row = await page.evaluate(() => {
+        const tr = document.querySelector('#agreement-table tbody tr');
+        const v = (c) => tr.querySelector('.' + c);
+        return { name: tr.getAttribute('data-variable'), rmseText: v('rmse').textContent, rmse: Number(v('rmse').getAttribute('data-value')),
+          rho: v('rho').textContent, largest: v('largest').textContent, n: document.querySelectorAll('#agreement-table tbody tr').length };
+      });
+      assert(row.n === 1 && row.name === 'knee_flexion_deg', 'rows ' + JSON.stringify(row));
+      assert(Math.abs(row.rmse - OFFSET) < 1e-3, 'RMSE ' + row.rmse + ' is not ' + OFFSET + ' within 1e-3 deg');
+      const shown = Number(row.rmseText.split(' ')[0]);
+      assert(row.rmseText.endsWith(' deg') && Math.abs(shown - OFFSET) <= 0.005, 'RMSE shown ' + row.rmseText);
+      assert(row.rho === '1.000', 'rho ' + row.rho);
+      assert(/^\u22125\.00 deg at \d+ % cycle$/.test(row.largest), 'largest difference ' + row.largest);
+      // the readout adds the measured value
+      await page.focus('#plot-knee-angle');
+      await page.keyboard.press('Home');
+      const out = await page.textContent('#plot-knee-angle output');
+      assert(out.includes(', M ' + (knee[0] + OFFSET).toFixed(1).replace('-', '\u2212') + ' deg'), 'readout ' + out);
+      const after = await boxes(page);
+      for (let i = 0; i < after.length; i++)
+        for (let k = 0; k < 4; k++)
+          assert(Math.abs(after[i][k] - before[i][k]) <= 1, 'box ' + i + ' moved: ' + before[i] + ' -> ' + after[i]);
+      await page.locator('#plot-knee-angle').scrollIntoViewIfNeeded();
+      await shot(page, 'tablet-measured.png', false);
+      await page.locator('#agreement').scrollIntoViewIfNeeded();
+      await shot(page, 'tablet-agreement.png', false);
+    });
+
+    await check('measured_bad_file_shows_the_api_message', async () => {
+      const bad = 'percent_cycle,knee_flexion_deg\n0,10\n25,abc\n50,30\n75,20\n100,10\n';
+      const direct = await (await fetch(base + '/v1/comparisons', { method: 'POST', headers: { 'Content-Type': 'application/json' },
+        body: JSON.stringify({ leg_length_cm: 92, body_mass_kg: 72, cadence_steps_per_min: 110, side: 'left',
+          series: { percent_cycle: [0, 25, 50, 75, 100], knee_flexion_deg: [10, 'abc', 30, 20, 10] } }) })).json();
+      assert(direct.error && direct.error.field === 'knee_flexion_deg', 'API error ' + JSON.stringify(direct));
+      const formBefore = await page.locator('.measured').boundingBox();
+      await page.setInputFiles('#measured-file', { name: 'bad.csv', mimeType: 'text/csv', buffer: Buffer.from(bad) });
+      await page.waitForFunction(() => document.getElementById('measured-error').textContent.length > 0);
+      const msg = await page.textContent('#measured-error');
+      assert(msg === direct.error.message && msg.includes('knee_flexion_deg[1]'), 'message: ' + msg);
+      assert(await page.getAttribute('#measured-file', 'aria-invalid') === 'true', 'aria-invalid');
+      assert(await page.isHidden('#agreement'), 'the old table is gone');
+      assert((await page.$$('#plots .overlay')).length === 0, 'the old overlay is gone');
+      const formAfter = await page.locator('.measured').boundingBox();
+      assert(Math.abs(formAfter.height - formBefore.height) <= 1, 'the message moves the panel');
+      // a file that is neither CSV nor JSON of series is refused on the page
+      await page.setInputFiles('#measured-file', { name: 'one.csv', mimeType: 'text/csv', buffer: Buffer.from('percent_cycle,knee_flexion_deg\n') });
+      await page.waitForFunction(() => /header row and rows/.test(document.getElementById('measured-error').textContent));
+      await page.click('#measured-clear');
+      assert(await page.textContent('#measured-error') === '', 'Remove clears the message');
+    });
+
     await check('only_127_0_0_1_and_no_console_errors', async () => {
       assert(foreign.length === 0, 'requests elsewhere: ' + foreign.slice(0, 3));
       assert(consoleErrors.length === 0, 'console: ' + consoleErrors.slice(0, 3));
