@@ -16,52 +16,7 @@
 
 /* ---- a growing string ------------------------------------------------- */
 
-static void xb_reserve(gp_xbuf *b, size_t extra)
-{
-    if (b->failed || b->len + extra + 1 <= b->cap)
-        return;
-    size_t cap = b->cap ? b->cap : 4096;
-    while (cap < b->len + extra + 1)
-        cap *= 2;
-    char *np = realloc(b->p, cap);
-    if (np == NULL) {
-        b->failed = 1;
-        return;
-    }
-    b->p = np;
-    b->cap = cap;
-}
-
-void gp_xbuf_put(gp_xbuf *b, const char *s)
-{
-    size_t n = strlen(s);
-    xb_reserve(b, n);
-    if (b->failed)
-        return;
-    memcpy(b->p + b->len, s, n + 1);
-    b->len += n;
-}
-
-void gp_xbuf_printf(gp_xbuf *b, const char *fmt, ...)
-{
-    va_list ap;
-    va_start(ap, fmt);
-    int n = vsnprintf(NULL, 0, fmt, ap);
-    va_end(ap);
-    if (n < 0) {
-        b->failed = 1;
-        return;
-    }
-    xb_reserve(b, (size_t)n);
-    if (b->failed)
-        return;
-    va_start(ap, fmt);
-    vsnprintf(b->p + b->len, b->cap - b->len, fmt, ap);
-    va_end(ap);
-    b->len += (size_t)n;
-}
-
-void gp_xbuf_num(gp_xbuf *b, double v, int digits, int fixed)
+void gp_xbuf_num(gp_strbuf *b, double v, int digits, int fixed)
 {
     if (!isfinite(v)) {
         b->failed = 2;
@@ -70,9 +25,9 @@ void gp_xbuf_num(gp_xbuf *b, double v, int digits, int fixed)
     if (fixed) {
         if (fabs(v) < 0.5 * pow(10.0, -digits))
             v = 0.0; /* never "-0.0000" */
-        gp_xbuf_printf(b, "%.*f", digits, v);
+        gp_strbuf_printf(b, "%.*f", digits, v);
     } else {
-        gp_xbuf_printf(b, "%.*g", digits, v);
+        gp_strbuf_printf(b, "%.*g", digits, v);
     }
 }
 
@@ -345,7 +300,7 @@ gp_status gp_export_run(const gp_api_request *req, const gp_export_request *ex, 
         gp_api_error_set(err, 500, "internal", NULL, "prediction failed: %s", gp_strerror(st));
         return st;
     }
-    gp_xbuf b = {0};
+    gp_strbuf b = {0};
     if (ex->format == GP_EXPORT_STO)
         gp_export_render_sto(&b, req, &r);
     else

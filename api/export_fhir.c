@@ -116,20 +116,20 @@ static double convert(enum kind k, int body_mass, double v, double mass)
 }
 
 /** A JSON string; the inputs here are ASCII we made or validated, but escape anyway. */
-static void put_str(gp_xbuf *b, const char *s)
+static void put_str(gp_strbuf *b, const char *s)
 {
-    gp_xbuf_put(b, "\"");
+    gp_strbuf_put(b, "\"");
     for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
         if (*p == '"' || *p == '\\')
-            gp_xbuf_printf(b, "\\%c", *p);
+            gp_strbuf_printf(b, "\\%c", *p);
         else if (*p < 0x20 || *p >= 0x7f)
-            gp_xbuf_printf(b, "\\u%04x", *p);
+            gp_strbuf_printf(b, "\\u%04x", *p);
         else {
             char c[2] = {(char)*p, 0};
-            gp_xbuf_put(b, c);
+            gp_strbuf_put(b, c);
         }
     }
-    gp_xbuf_put(b, "\"");
+    gp_strbuf_put(b, "\"");
 }
 
 /** splitmix64's finaliser: FNV-1a of strings that differ at the end is
@@ -156,25 +156,25 @@ static void make_uuid(const char *seed, int idx, char out[46])
              (unsigned)(lo >> 48), (unsigned long long)(lo & UINT64_C(0xFFFFFFFFFFFF)));
 }
 
-static void put_coding(gp_xbuf *b, const char *code, const char *display)
+static void put_coding(gp_strbuf *b, const char *code, const char *display)
 {
-    gp_xbuf_put(b, "{\"coding\":[{\"system\":\"" GP_EXPORT_FHIR_CODESYSTEM "\",\"code\":");
+    gp_strbuf_put(b, "{\"coding\":[{\"system\":\"" GP_EXPORT_FHIR_CODESYSTEM "\",\"code\":");
     put_str(b, code);
-    gp_xbuf_put(b, ",\"display\":");
+    gp_strbuf_put(b, ",\"display\":");
     put_str(b, display);
-    gp_xbuf_put(b, "}],\"text\":");
+    gp_strbuf_put(b, "}],\"text\":");
     put_str(b, display);
-    gp_xbuf_put(b, "}");
+    gp_strbuf_put(b, "}");
 }
 
-static void put_subject_issued(gp_xbuf *b, const gp_export_request *ex, const char *issued)
+static void put_subject_issued(gp_strbuf *b, const gp_export_request *ex, const char *issued)
 {
     if (ex->patient_reference[0] != '\0') {
-        gp_xbuf_put(b, ",\"subject\":{\"reference\":");
+        gp_strbuf_put(b, ",\"subject\":{\"reference\":");
         put_str(b, ex->patient_reference);
-        gp_xbuf_put(b, "}");
+        gp_strbuf_put(b, "}");
     }
-    gp_xbuf_put(b, ",\"issued\":");
+    gp_strbuf_put(b, ",\"issued\":");
     put_str(b, issued);
 }
 
@@ -183,7 +183,7 @@ static const char *length_unit_name(gp_api_length_unit u)
     return u == GP_API_LEN_CM ? "cm" : u == GP_API_LEN_IN ? "in" : "m";
 }
 
-void gp_export_render_fhir(gp_xbuf *b, const gp_api_request *req, const gp_export_request *ex,
+void gp_export_render_fhir(gp_strbuf *b, const gp_api_request *req, const gp_export_request *ex,
                            const gp_zhao_result *r)
 {
     const int body_mass = req->normalisation == GP_API_NORM_BODY_MASS;
@@ -202,17 +202,17 @@ void gp_export_render_fhir(gp_xbuf *b, const gp_api_request *req, const gp_expor
     for (int i = 0; i < N_SERIES + 3; i++)
         make_uuid(seed, i, uuid[i]);
 
-    gp_xbuf_put(b, "{\"resourceType\":\"Bundle\",\"identifier\":{\"system\":\"urn:ietf:rfc:3986\","
+    gp_strbuf_put(b, "{\"resourceType\":\"Bundle\",\"identifier\":{\"system\":\"urn:ietf:rfc:3986\","
                    "\"value\":");
     put_str(b, uuid[N_SERIES + 1]);
-    gp_xbuf_put(b, "},\"type\":\"collection\",\"timestamp\":");
+    gp_strbuf_put(b, "},\"type\":\"collection\",\"timestamp\":");
     put_str(b, issued);
-    gp_xbuf_put(b, ",\"entry\":[");
+    gp_strbuf_put(b, ",\"entry\":[");
 
     /* 1. the CodeSystem of the series and of the report */
-    gp_xbuf_put(b, "{\"fullUrl\":");
+    gp_strbuf_put(b, "{\"fullUrl\":");
     put_str(b, uuid[N_SERIES + 2]);
-    gp_xbuf_put(b, ",\"resource\":{"
+    gp_strbuf_put(b, ",\"resource\":{"
                    "\"resourceType\":\"CodeSystem\",\"url\":\"" GP_EXPORT_FHIR_CODESYSTEM "\","
                    "\"version\":\"" GP_API_VERSION "\",\"name\":\"GaitpredictGaitSeries\","
                    "\"title\":\"gaitpredict predicted gait-cycle series\",\"status\":\"active\","
@@ -223,13 +223,13 @@ void gp_export_render_fhir(gp_xbuf *b, const gp_api_request *req, const gp_expor
                    "cycle\"}");
     for (int i = 0; i < N_SERIES; i++) {
         series s = series_at(r, i);
-        gp_xbuf_put(b, ",{\"code\":");
+        gp_strbuf_put(b, ",{\"code\":");
         put_str(b, s.code);
-        gp_xbuf_put(b, ",\"display\":");
+        gp_strbuf_put(b, ",\"display\":");
         put_str(b, s.display);
-        gp_xbuf_put(b, "}");
+        gp_strbuf_put(b, "}");
     }
-    gp_xbuf_put(b, "]}}");
+    gp_strbuf_put(b, "]}}");
 
     /* 2. the report */
     char conclusion[640];
@@ -246,21 +246,21 @@ void gp_export_render_fhir(gp_xbuf *b, const gp_api_request *req, const gp_expor
              r->cycle_period_s, n, 100.0 * req->options.double_support_fraction,
              100.0 * r->events.right_toe_off, 100.0 * r->events.right_heel_strike,
              100.0 * r->events.left_toe_off);
-    gp_xbuf_put(b, ",{\"fullUrl\":");
+    gp_strbuf_put(b, ",{\"fullUrl\":");
     put_str(b, uuid[N_SERIES]);
-    gp_xbuf_put(b, ",\"resource\":{\"resourceType\":\"DiagnosticReport\",\"status\":\"final\","
+    gp_strbuf_put(b, ",\"resource\":{\"resourceType\":\"DiagnosticReport\",\"status\":\"final\","
                    "\"code\":");
     put_coding(b, "gait-cycle-prediction", "Predicted healthy gait cycle");
     put_subject_issued(b, ex, issued);
-    gp_xbuf_put(b, ",\"result\":[");
+    gp_strbuf_put(b, ",\"result\":[");
     for (int i = 0; i < N_SERIES; i++) {
-        gp_xbuf_put(b, i ? ",{\"reference\":" : "{\"reference\":");
+        gp_strbuf_put(b, i ? ",{\"reference\":" : "{\"reference\":");
         put_str(b, uuid[i]);
-        gp_xbuf_put(b, "}");
+        gp_strbuf_put(b, "}");
     }
-    gp_xbuf_put(b, "],\"conclusion\":");
+    gp_strbuf_put(b, "],\"conclusion\":");
     put_str(b, conclusion);
-    gp_xbuf_put(b, "}}");
+    gp_strbuf_put(b, "}}");
 
     /* 3. one Observation per series */
     const double period_ms = n > 1 ? 1000.0 * r->cycle_period_s / (double)(n - 1) : 0.0;
@@ -272,33 +272,33 @@ void gp_export_render_fhir(gp_xbuf *b, const gp_api_request *req, const gp_expor
         series s = series_at(r, i);
         const char *unit, *code;
         units_of(s.kind, body_mass, &unit, &code);
-        gp_xbuf_put(b, ",{\"fullUrl\":");
+        gp_strbuf_put(b, ",{\"fullUrl\":");
         put_str(b, uuid[i]);
-        gp_xbuf_put(b, ",\"resource\":{\"resourceType\":\"Observation\",\"status\":\"final\","
+        gp_strbuf_put(b, ",\"resource\":{\"resourceType\":\"Observation\",\"status\":\"final\","
                        "\"code\":");
         put_coding(b, s.code, s.display);
         put_subject_issued(b, ex, issued);
-        gp_xbuf_put(b, ",\"method\":{\"text\":");
+        gp_strbuf_put(b, ",\"method\":{\"text\":");
         put_str(b, method);
-        gp_xbuf_put(b, "},\"note\":[{\"text\":");
+        gp_strbuf_put(b, "},\"note\":[{\"text\":");
         char note[200];
         snprintf(note, sizeof note,
                  "Sign: %s. Sample 0 at left heel strike; samples %.9g ms apart.", s.sign,
                  period_ms);
         put_str(b, note);
-        gp_xbuf_put(b, "}],\"valueSampledData\":{\"origin\":{\"value\":0,\"unit\":");
+        gp_strbuf_put(b, "}],\"valueSampledData\":{\"origin\":{\"value\":0,\"unit\":");
         put_str(b, unit);
-        gp_xbuf_put(b, ",\"system\":\"" UCUM "\",\"code\":");
+        gp_strbuf_put(b, ",\"system\":\"" UCUM "\",\"code\":");
         put_str(b, code);
-        gp_xbuf_put(b, "},\"period\":");
+        gp_strbuf_put(b, "},\"period\":");
         gp_xbuf_num(b, period_ms, 12, 0);
-        gp_xbuf_put(b, ",\"dimensions\":1,\"data\":\"");
+        gp_strbuf_put(b, ",\"dimensions\":1,\"data\":\"");
         for (size_t k = 0; k < n; k++) {
             if (k)
-                gp_xbuf_put(b, " ");
+                gp_strbuf_put(b, " ");
             gp_xbuf_num(b, convert(s.kind, body_mass, s.v[k], mass), FHIR_DECIMALS, 1);
         }
-        gp_xbuf_put(b, "\"}}}");
+        gp_strbuf_put(b, "\"}}}");
     }
-    gp_xbuf_put(b, "]}\n");
+    gp_strbuf_put(b, "]}\n");
 }

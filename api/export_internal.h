@@ -8,22 +8,16 @@
 #include <stddef.h>
 
 #include "gp_export.h"
+#include "gp_strbuf.h"
 
-typedef struct gp_xbuf {
-    char *p;
-    size_t len, cap;
-    int failed; /**< 1 out of memory, 2 a non-finite number */
-} gp_xbuf;
 
-void gp_xbuf_put(gp_xbuf *b, const char *s);
-void gp_xbuf_printf(gp_xbuf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /** A number as "%.*g" (fixed 0 = significant digits) or "%.*f" (fixed 1). */
-void gp_xbuf_num(gp_xbuf *b, double v, int digits, int fixed);
+void gp_xbuf_num(gp_strbuf *b, double v, int digits, int fixed);
 
 /** OpenSim storage of a prediction. */
-void gp_export_render_sto(gp_xbuf *b, const gp_api_request *req, const gp_zhao_result *r);
+void gp_export_render_sto(gp_strbuf *b, const gp_api_request *req, const gp_zhao_result *r);
 /** FHIR R4 Bundle (JSON) of a prediction. */
-void gp_export_render_fhir(gp_xbuf *b, const gp_api_request *req, const gp_export_request *ex,
+void gp_export_render_fhir(gp_strbuf *b, const gp_api_request *req, const gp_export_request *ex,
                            const gp_zhao_result *r);
 
 #endif /* GP_EXPORT_INTERNAL_H */

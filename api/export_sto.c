@@ -28,34 +28,34 @@
 #define STO_DIGITS 9
 #define STO_COLUMNS 1 + 2 * 7 /* time, then 7 per side */
 
-void gp_export_render_sto(gp_xbuf *b, const gp_api_request *req, const gp_zhao_result *r)
+void gp_export_render_sto(gp_strbuf *b, const gp_api_request *req, const gp_zhao_result *r)
 {
     const int body_mass = req->normalisation == GP_API_NORM_BODY_MASS;
     const double mass = req->input.body_mass_kg;
     const char *variant = gp_zhao_variant_name(req->options.variant);
 
-    gp_xbuf_put(b, "gaitpredict_" GP_ZHAO_MODEL_NAME "\n");
-    gp_xbuf_put(b, "version=1\n");
-    gp_xbuf_printf(b, "nRows=%zu\n", r->samples);
-    gp_xbuf_printf(b, "nColumns=%d\n", STO_COLUMNS);
-    gp_xbuf_put(b, "inDegrees=yes\n");
-    gp_xbuf_printf(b, "model=%s %s %s\n", GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION,
+    gp_strbuf_put(b, "gaitpredict_" GP_ZHAO_MODEL_NAME "\n");
+    gp_strbuf_put(b, "version=1\n");
+    gp_strbuf_printf(b, "nRows=%zu\n", r->samples);
+    gp_strbuf_printf(b, "nColumns=%d\n", STO_COLUMNS);
+    gp_strbuf_put(b, "inDegrees=yes\n");
+    gp_strbuf_printf(b, "model=%s %s %s\n", GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION,
                    variant != NULL ? variant : "unknown");
-    gp_xbuf_printf(b, "units=time s; angles deg; moments %s; forces %s\n",
+    gp_strbuf_printf(b, "units=time s; angles deg; moments %s; forces %s\n",
                    body_mass ? "N*m/kg" : "N*m", body_mass ? "%BW" : "N");
-    gp_xbuf_put(b, "signs=OpenSim coordinates: knee_angle negative in flexion; moments "
+    gp_strbuf_put(b, "signs=OpenSim coordinates: knee_angle negative in flexion; moments "
                    "positive along their coordinate; ground x forward, y up\n");
-    gp_xbuf_put(b, "endheader\n");
+    gp_strbuf_put(b, "endheader\n");
 
-    gp_xbuf_put(b, "time");
+    gp_strbuf_put(b, "time");
     static const char *const SIDE[2] = {"r", "l"};
     for (int s = 0; s < 2; s++)
-        gp_xbuf_printf(b,
+        gp_strbuf_printf(b,
                        "\thip_flexion_%s\tknee_angle_%s\thip_flexion_%s_moment"
                        "\tknee_angle_%s_moment\tankle_angle_%s_moment"
                        "\tground_force_%s_vx\tground_force_%s_vy",
                        SIDE[s], SIDE[s], SIDE[s], SIDE[s], SIDE[s], SIDE[s], SIDE[s]);
-    gp_xbuf_put(b, "\n");
+    gp_strbuf_put(b, "\n");
 
     for (size_t k = 0; k < r->samples && !b->failed; k++) {
         gp_xbuf_num(b, r->time_s[k], STO_DIGITS, 0);
@@ -80,11 +80,11 @@ void gp_export_render_sto(gp_xbuf *b, const gp_api_request *req, const gp_zhao_r
                                  fx,
                                  fy};
             for (int i = 0; i < 7; i++) {
-                gp_xbuf_put(b, "\t");
+                gp_strbuf_put(b, "\t");
                 /* round-off of exact zeros (a swing foot's force) prints as 0 */
                 gp_xbuf_num(b, fabs(v[i]) < 1e-6 ? 0.0 : v[i], STO_DIGITS, 0);
             }
         }
-        gp_xbuf_put(b, "\n");
+        gp_strbuf_put(b, "\n");
     }
 }

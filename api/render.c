@@ -20,6 +20,7 @@
 #include <string.h>
 
 #include "gp_api.h"
+#include "gp_strbuf.h"
 #include "gp_numfmt.h"
 #include "gp_units.h"
 
@@ -29,71 +30,19 @@
 
 /* ---- a growing string ------------------------------------------------- */
 
-typedef struct sbuf {
-    char *p;
-    size_t len, cap;
-    int failed; /**< out of memory or a non-finite number: the doc is void */
-} sbuf;
 
-static void sb_reserve(sbuf *b, size_t extra)
-{
-    if (b->failed)
-        return;
-    if (b->len + extra + 1 <= b->cap)
-        return;
-    size_t cap = b->cap ? b->cap : 4096;
-    while (cap < b->len + extra + 1)
-        cap *= 2;
-    char *np = realloc(b->p, cap);
-    if (np == NULL) {
-        b->failed = 1;
-        return;
-    }
-    b->p = np;
-    b->cap = cap;
-}
-
-static void sb_put(sbuf *b, const char *s)
-{
-    size_t n = strlen(s);
-    sb_reserve(b, n);
-    if (b->failed)
-        return;
-    memcpy(b->p + b->len, s, n + 1);
-    b->len += n;
-}
-
-static void sb_printf(sbuf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void sb_printf(sbuf *b, const char *fmt, ...)
-{
-    if (b->p == NULL)
-        sb_reserve(b, 64);
-    for (int attempt = 0; attempt < 2 && !b->failed; attempt++) {
-        size_t room = b->cap - b->len;
-        va_list ap;
-        va_start(ap, fmt);
-        int n = vsnprintf(b->p + b->len, room, fmt, ap);
-        va_end(ap);
-        if (n < 0) {
-            b->failed = 1;
-            return;
-        }
-        if ((size_t)n < room) {
-            b->len += (size_t)n;
-            return;
-        }
-        sb_reserve(b, (size_t)n);
-    }
-}
+#define sb_reserve gp_strbuf_reserve
+#define sb_put gp_strbuf_put
+#define sb_printf gp_strbuf_printf
 
 /** A number with `digits` significant digits; a non-finite one voids the doc. */
-static void sb_num(sbuf *b, double v, int digits)
+static void sb_num(gp_strbuf *b, double v, int digits)
 {
     if (!isfinite(v)) {
         b->failed = 2;
         return;
     }
-    sb_reserve(b, 32);
+    gp_strbuf_reserve(b, 32);
     if (b->failed)
         return;
     if (digits <= 9) { /* the series: the fast formatter */
@@ -175,11 +124,11 @@ static const char *variant_name(gp_zhao_variant v)
     return n != NULL ? n : "unknown";
 }
 
-static void json_array(sbuf *b, const double *v, size_t n, enum conv c,
+static void json_array(gp_strbuf *b, const double *v, size_t n, enum conv c,
                        gp_api_normalisation norm, double mass)
 {
     /* room for every number and its comma at once: no per-number checks */
-    sb_reserve(b, n * (GP_FMT_G_MAX + 1) + 2);
+    gp_strbuf_reserve(b, n * (GP_FMT_G_MAX + 1) + 2);
     if (b->failed)
         return;
     char *p = b->p + b->len;
@@ -199,118 +148,118 @@ static void json_array(sbuf *b, const double *v, size_t n, enum conv c,
     b->len = (size_t)(p - b->p);
 }
 
-static void json_side(sbuf *b, const gp_zhao_side *s, size_t n, gp_api_normalisation norm,
+static void json_side(gp_strbuf *b, const gp_zhao_side *s, size_t n, gp_api_normalisation norm,
                       double mass)
 {
-    sb_put(b, "{");
+    gp_strbuf_put(b, "{");
     for (int i = 0; i < GP_ZHAO_SIDE_SERIES; i++) {
-        sb_printf(b, "%s\"%s_%s\":", i ? "," : "", SIDE[i].base,
+        gp_strbuf_printf(b, "%s\"%s_%s\":", i ? "," : "", SIDE[i].base,
                   conv_suffix(SIDE[i].conv, norm));
         json_array(b, side_series(s, i), n, SIDE[i].conv, norm, mass);
     }
-    sb_put(b, "}");
+    gp_strbuf_put(b, "}");
 }
 
-static void render_json(sbuf *b, const gp_api_request *req, const gp_zhao_result *r)
+static void render_json(gp_strbuf *b, const gp_api_request *req, const gp_zhao_result *r)
 {
     const gp_api_normalisation norm = req->normalisation;
     const double mass = req->input.body_mass_kg;
     const char *fs = conv_suffix(C_FORCE, norm);
     const size_t n = r->samples;
 
-    sb_put(b, CACHED_FALSE);
-    sb_printf(b, "\"api_version\":\"%s\",", GP_API_VERSION);
-    sb_printf(b, "\"model\":{\"name\":\"%s\",\"version\":\"%s\",\"variant\":\"%s\"},",
+    gp_strbuf_put(b, CACHED_FALSE);
+    gp_strbuf_printf(b, "\"api_version\":\"%s\",", GP_API_VERSION);
+    gp_strbuf_printf(b, "\"model\":{\"name\":\"%s\",\"version\":\"%s\",\"variant\":\"%s\"},",
               GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, variant_name(req->options.variant));
-    sb_put(b, "\"input\":{\"leg_length_m\":");
+    gp_strbuf_put(b, "\"input\":{\"leg_length_m\":");
     sb_num(b, req->input.leg_length_m, 17);
-    sb_put(b, ",\"body_mass_kg\":");
+    gp_strbuf_put(b, ",\"body_mass_kg\":");
     sb_num(b, req->input.body_mass_kg, 17);
-    sb_put(b, ",\"cadence_strides_per_s\":");
+    gp_strbuf_put(b, ",\"cadence_strides_per_s\":");
     sb_num(b, req->input.cadence_strides_per_s, 17);
-    sb_printf(b, "},\"options\":{\"samples\":%zu,\"double_support_fraction\":",
+    gp_strbuf_printf(b, "},\"options\":{\"samples\":%zu,\"double_support_fraction\":",
               req->options.samples);
     sb_num(b, req->options.double_support_fraction, 17);
-    sb_printf(b, ",\"variant\":\"%s\",\"normalisation\":\"%s\"},",
+    gp_strbuf_printf(b, ",\"variant\":\"%s\",\"normalisation\":\"%s\"},",
               variant_name(req->options.variant), norm_name(norm));
 
-    sb_put(b, "\"gait_cycle\":{\"cycle_period_s\":");
+    gp_strbuf_put(b, "\"gait_cycle\":{\"cycle_period_s\":");
     sb_num(b, r->cycle_period_s, SERIES_DIGITS);
-    sb_put(b, ",\"events_fraction\":{\"left_heel_strike\":");
+    gp_strbuf_put(b, ",\"events_fraction\":{\"left_heel_strike\":");
     sb_num(b, r->events.left_heel_strike, SERIES_DIGITS);
-    sb_put(b, ",\"right_toe_off\":");
+    gp_strbuf_put(b, ",\"right_toe_off\":");
     sb_num(b, r->events.right_toe_off, SERIES_DIGITS);
-    sb_put(b, ",\"right_heel_strike\":");
+    gp_strbuf_put(b, ",\"right_heel_strike\":");
     sb_num(b, r->events.right_heel_strike, SERIES_DIGITS);
-    sb_put(b, ",\"left_toe_off\":");
+    gp_strbuf_put(b, ",\"left_toe_off\":");
     sb_num(b, r->events.left_toe_off, SERIES_DIGITS);
-    sb_printf(b, "},\"mean_grf_vertical_%s\":", fs);
+    gp_strbuf_printf(b, "},\"mean_grf_vertical_%s\":", fs);
     sb_num(b, conv_apply(C_FORCE, norm, r->mean_grf_vertical_N, mass), SERIES_DIGITS);
-    sb_printf(b, ",\"mean_grf_anterior_%s\":", fs);
+    gp_strbuf_printf(b, ",\"mean_grf_anterior_%s\":", fs);
     sb_num(b, conv_apply(C_FORCE, norm, r->mean_grf_anterior_N, mass), SERIES_DIGITS);
-    sb_put(b, "},");
+    gp_strbuf_put(b, "},");
 
-    sb_put(b, "\"units\":{\"cycle_fraction\":\"1\",\"time_s\":\"s\",\"phase\":\"name\"");
+    gp_strbuf_put(b, "\"units\":{\"cycle_fraction\":\"1\",\"time_s\":\"s\",\"phase\":\"name\"");
     for (int i = 0; i < GP_ZHAO_SIDE_SERIES; i++)
-        sb_printf(b, ",\"%s_%s\":\"%s\"", SIDE[i].base, conv_suffix(SIDE[i].conv, norm),
+        gp_strbuf_printf(b, ",\"%s_%s\":\"%s\"", SIDE[i].base, conv_suffix(SIDE[i].conv, norm),
                   conv_unit(SIDE[i].conv, norm));
-    sb_printf(b, ",\"grf_total_vertical_%s\":\"%s\",\"grf_total_anterior_%s\":\"%s\"},", fs,
+    gp_strbuf_printf(b, ",\"grf_total_vertical_%s\":\"%s\",\"grf_total_anterior_%s\":\"%s\"},", fs,
               conv_unit(C_FORCE, norm), fs, conv_unit(C_FORCE, norm));
 
-    sb_put(b, "\"series\":{\"cycle_fraction\":");
+    gp_strbuf_put(b, "\"series\":{\"cycle_fraction\":");
     json_array(b, r->cycle_fraction, n, C_NONE, norm, mass);
-    sb_put(b, ",\"time_s\":");
+    gp_strbuf_put(b, ",\"time_s\":");
     json_array(b, r->time_s, n, C_NONE, norm, mass);
-    sb_put(b, ",\"phase\":[");
+    gp_strbuf_put(b, ",\"phase\":[");
     for (size_t i = 0; i < n; i++) {
         if (i)
-            sb_put(b, ",");
-        sb_put(b, "\"");
-        sb_put(b, phase_name(r->phase[i]));
-        sb_put(b, "\"");
+            gp_strbuf_put(b, ",");
+        gp_strbuf_put(b, "\"");
+        gp_strbuf_put(b, phase_name(r->phase[i]));
+        gp_strbuf_put(b, "\"");
     }
-    sb_put(b, "],\"left\":");
+    gp_strbuf_put(b, "],\"left\":");
     json_side(b, &r->left, n, norm, mass);
-    sb_put(b, ",\"right\":");
+    gp_strbuf_put(b, ",\"right\":");
     json_side(b, &r->right, n, norm, mass);
-    sb_printf(b, ",\"grf_total_vertical_%s\":", fs);
+    gp_strbuf_printf(b, ",\"grf_total_vertical_%s\":", fs);
     json_array(b, r->grf_total_vertical_N, n, C_FORCE, norm, mass);
-    sb_printf(b, ",\"grf_total_anterior_%s\":", fs);
+    gp_strbuf_printf(b, ",\"grf_total_anterior_%s\":", fs);
     json_array(b, r->grf_total_anterior_N, n, C_FORCE, norm, mass);
-    sb_put(b, "}}\n");
+    gp_strbuf_put(b, "}}\n");
 }
 
-static void render_csv(sbuf *b, const gp_api_request *req, const gp_zhao_result *r)
+static void render_csv(gp_strbuf *b, const gp_api_request *req, const gp_zhao_result *r)
 {
     const gp_api_normalisation norm = req->normalisation;
     const double mass = req->input.body_mass_kg;
     const char *fs = conv_suffix(C_FORCE, norm);
 
-    sb_put(b, "cycle_fraction,time_s,phase");
+    gp_strbuf_put(b, "cycle_fraction,time_s,phase");
     for (int side = 0; side < 2; side++)
         for (int i = 0; i < GP_ZHAO_SIDE_SERIES; i++)
-            sb_printf(b, ",%s_%s_%s", side ? "right" : "left", SIDE[i].base,
+            gp_strbuf_printf(b, ",%s_%s_%s", side ? "right" : "left", SIDE[i].base,
                       conv_suffix(SIDE[i].conv, norm));
-    sb_printf(b, ",grf_total_vertical_%s,grf_total_anterior_%s\r\n", fs, fs);
+    gp_strbuf_printf(b, ",grf_total_vertical_%s,grf_total_anterior_%s\r\n", fs, fs);
     for (size_t k = 0; k < r->samples && !b->failed; k++) {
         sb_num(b, r->cycle_fraction[k], SERIES_DIGITS);
-        sb_put(b, ",");
+        gp_strbuf_put(b, ",");
         sb_num(b, r->time_s[k], SERIES_DIGITS);
-        sb_put(b, ",");
-        sb_put(b, phase_name(r->phase[k]));
+        gp_strbuf_put(b, ",");
+        gp_strbuf_put(b, phase_name(r->phase[k]));
         for (int side = 0; side < 2; side++) {
             const gp_zhao_side *s = side ? &r->right : &r->left;
             for (int i = 0; i < GP_ZHAO_SIDE_SERIES; i++) {
-                sb_put(b, ",");
+                gp_strbuf_put(b, ",");
                 sb_num(b, conv_apply(SIDE[i].conv, norm, side_series(s, i)[k], mass),
                        SERIES_DIGITS);
             }
         }
-        sb_put(b, ",");
+        gp_strbuf_put(b, ",");
         sb_num(b, conv_apply(C_FORCE, norm, r->grf_total_vertical_N[k], mass), SERIES_DIGITS);
-        sb_put(b, ",");
+        gp_strbuf_put(b, ",");
         sb_num(b, conv_apply(C_FORCE, norm, r->grf_total_anterior_N[k], mass), SERIES_DIGITS);
-        sb_put(b, "\r\n");
+        gp_strbuf_put(b, "\r\n");
     }
 }
 
@@ -346,7 +295,7 @@ gp_status gp_api_run(const gp_api_request *req, gp_api_format format, char **out
         return st;
     }
 
-    sbuf b = {0};
+    gp_strbuf b = {0};
     if (format == GP_API_FORMAT_CSV)
         render_csv(&b, req, &r);
     else
@@ -452,38 +401,38 @@ int gp_api_etag_matches(const char *inm, const char *etag)
 /* ---- error bodies ----------------------------------------------------- */
 
 /** Append s as a JSON string body (without quotes), escaping as needed. */
-static void sb_json_escaped(sbuf *b, const char *s)
+static void sb_json_escaped(gp_strbuf *b, const char *s)
 {
     for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
         if (*p == '"' || *p == '\\')
-            sb_printf(b, "\\%c", *p);
+            gp_strbuf_printf(b, "\\%c", *p);
         else if (*p < 0x20 || *p == 0x7f)
-            sb_printf(b, "\\u%04x", *p);
+            gp_strbuf_printf(b, "\\u%04x", *p);
         else if (*p >= 0x80)
-            sb_put(b, "?"); /* never echo bytes that might not be UTF-8 */
+            gp_strbuf_put(b, "?"); /* never echo bytes that might not be UTF-8 */
         else {
             char c[2] = {(char)*p, 0};
-            sb_put(b, c);
+            gp_strbuf_put(b, c);
         }
     }
 }
 
 char *gp_api_error_json(const gp_api_error *err, size_t *out_len)
 {
-    sbuf b = {0};
-    sb_put(&b, "{\"error\":{\"code\":\"");
+    gp_strbuf b = {0};
+    gp_strbuf_put(&b, "{\"error\":{\"code\":\"");
     sb_json_escaped(&b, err != NULL && err->code != NULL ? err->code : "internal");
-    sb_put(&b, "\",\"message\":\"");
+    gp_strbuf_put(&b, "\",\"message\":\"");
     sb_json_escaped(&b, err != NULL ? err->message : "internal error");
-    sb_put(&b, "\",\"field\":");
+    gp_strbuf_put(&b, "\",\"field\":");
     if (err != NULL && err->field[0] != '\0') {
-        sb_put(&b, "\"");
+        gp_strbuf_put(&b, "\"");
         sb_json_escaped(&b, err->field);
-        sb_put(&b, "\"");
+        gp_strbuf_put(&b, "\"");
     } else {
-        sb_put(&b, "null");
+        gp_strbuf_put(&b, "null");
     }
-    sb_put(&b, "}}\n");
+    gp_strbuf_put(&b, "}}\n");
     if (b.failed) {
         free(b.p);
         return NULL;

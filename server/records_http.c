@@ -20,53 +20,16 @@
 #include "gp_api.h"
 #include "gp_api_records.h"
 #include "gp_security.h"
+#include "gp_strbuf.h"
 
 #define LIST_DEFAULT 50
 #define LIST_MAX 500
 #define AUDIT_DEFAULT 100
 #define AUDIT_MAX 1000
 
-typedef struct sbuf {
-    char *p;
-    size_t len, cap;
-    int failed;
-} sbuf;
 
-static void sb_add(sbuf *b, const char *s, size_t n)
-{
-    if (b->failed)
-        return;
-    if (b->len + n + 1 > b->cap) {
-        size_t cap = b->cap ? b->cap : 4096;
-        while (cap < b->len + n + 1)
-            cap *= 2;
-        char *np = realloc(b->p, cap);
-        if (np == NULL) {
-            b->failed = 1;
-            return;
-        }
-        b->p = np;
-        b->cap = cap;
-    }
-    memcpy(b->p + b->len, s, n);
-    b->len += n;
-    b->p[b->len] = '\0';
-}
-
-static void sb_fmt(sbuf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void sb_fmt(sbuf *b, const char *fmt, ...)
-{
-    char tmp[512];
-    va_list ap;
-    va_start(ap, fmt);
-    int n = vsnprintf(tmp, sizeof tmp, fmt, ap);
-    va_end(ap);
-    if (n < 0 || (size_t)n >= sizeof tmp) {
-        b->failed = 1;
-        return;
-    }
-    sb_add(b, tmp, (size_t)n);
-}
+#define sb_add gp_strbuf_add
+#define sb_fmt gp_strbuf_printf
 
 /** ISO 8601 UTC with milliseconds. */
 static void iso_time(long long ms, char *buf, size_t len)
@@ -78,7 +41,7 @@ static void iso_time(long long ms, char *buf, size_t len)
     snprintf(buf + n, len - n, ".%03lldZ", ms % 1000);
 }
 
-static enum MHD_Result send_doc(gp_req *r, struct MHD_Connection *conn, int status, sbuf *b)
+static enum MHD_Result send_doc(gp_req *r, struct MHD_Connection *conn, int status, gp_strbuf *b)
 {
     if (b->failed) {
         free(b->p);
@@ -258,8 +221,8 @@ enum MHD_Result gp_h_records_post(gp_server *s, gp_req *r, struct MHD_Connection
     }
     char when[40];
     iso_time(created, when, sizeof when);
-    sbuf b = {0};
-    sb_fmt(&b,
+    gp_strbuf b = {0};
+    gp_strbuf_printf(&b,
            "{\"record\":{\"id\":%lld,\"patient_id\":\"%s\",\"clinician_id\":\"%s\","
            "\"key_id\":\"%s\",\"created\":\"%s\",\"model\":{\"name\":\"%s\",\"version\":\"%s\"}},"
            "\"prediction\":",
@@ -267,8 +230,8 @@ enum MHD_Result gp_h_records_post(gp_server *s, gp_req *r, struct MHD_Connection
            s->cfg->key_model_version);
     while (len > 0 && (doc[len - 1] == '\n' || doc[len - 1] == ' '))
         len--;
-    sb_add(&b, doc, len);
-    sb_add(&b, "}\n", 2);
+    gp_strbuf_add(&b, doc, len);
+    gp_strbuf_add(&b, "}\n", 2);
     free(doc);
     gp_api_record_request_free(&rq);
     return send_doc(r, conn, 201, &b);
@@ -277,7 +240,7 @@ enum MHD_Result gp_h_records_post(gp_server *s, gp_req *r, struct MHD_Connection
 /* ---- GET /v1/records -------------------------------------------------------------- */
 
 typedef struct list_ctx {
-    sbuf *b;
+    gp_strbuf *b;
     long long n, last;
 } list_ctx;
 
@@ -286,17 +249,17 @@ static int add_row(void *cls, const gp_rec_row *row)
     list_ctx *c = cls;
     char when[40];
     iso_time(row->created_ms, when, sizeof when);
-    sb_fmt(c->b,
+    gp_strbuf_printf(c->b,
            "%s{\"id\":%lld,\"created\":\"%s\",\"clinician_id\":\"%s\",\"key_id\":\"%s\","
            "\"model_version\":\"%.32s\",\"inputs\":",
            c->n ? "," : "", row->id, when, row->clinician_id, row->key_id, row->model_version);
-    sb_add(c->b, row->inputs_json, strlen(row->inputs_json));
-    sb_add(c->b, ",\"prediction\":", 14);
+    gp_strbuf_add(c->b, row->inputs_json, strlen(row->inputs_json));
+    gp_strbuf_add(c->b, ",\"prediction\":", 14);
     size_t len = row->body_len;
     while (len > 0 && (row->body[len - 1] == '\n' || row->body[len - 1] == ' '))
         len--;
-    sb_add(c->b, row->body, len);
-    sb_add(c->b, "}", 1);
+    gp_strbuf_add(c->b, row->body, len);
+    gp_strbuf_add(c->b, "}", 1);
     c->n++;
     c->last = row->id;
     return c->b->failed;
@@ -309,8 +272,8 @@ enum MHD_Result gp_h_records_get(gp_server *s, gp_req *r, struct MHD_Connection 
     enum MHD_Result ret;
     if (!parse_query(r, conn, &q, 1, LIST_DEFAULT, LIST_MAX, &limit, &after, &ret))
         return ret;
-    sbuf b = {0};
-    sb_fmt(&b, "{\"patient_id\":\"%s\",\"records\":[", q.patient_id);
+    gp_strbuf b = {0};
+    gp_strbuf_printf(&b, "{\"patient_id\":\"%s\",\"records\":[", q.patient_id);
     list_ctx c = {&b, 0, 0};
     gp_rec_actor who = {.key_id = r->who, .clinician_id = q.clinician_id};
     char err[512];
@@ -323,9 +286,9 @@ enum MHD_Result gp_h_records_get(gp_server *s, gp_req *r, struct MHD_Connection 
         return storage_error(s, r, conn, "list", st, err);
     }
     if (c.n == limit)
-        sb_fmt(&b, "],\"next_after_id\":%lld}\n", c.last);
+        gp_strbuf_printf(&b, "],\"next_after_id\":%lld}\n", c.last);
     else
-        sb_fmt(&b, "],\"next_after_id\":null}\n");
+        gp_strbuf_printf(&b, "],\"next_after_id\":null}\n");
     return send_doc(r, conn, 200, &b);
 }
 
@@ -347,15 +310,15 @@ enum MHD_Result gp_h_records_delete(gp_server *s, gp_req *r, struct MHD_Connecti
     gp_rec_status st = gp_rec_record_erase(s->sec->rec, &who, q.patient_id, &n, err, sizeof err);
     if (st != GP_REC_OK)
         return storage_error(s, r, conn, "erase", st, err);
-    sbuf b = {0};
-    sb_fmt(&b, "{\"patient_id\":\"%s\",\"deleted\":%lld}\n", q.patient_id, n);
+    gp_strbuf b = {0};
+    gp_strbuf_printf(&b, "{\"patient_id\":\"%s\",\"deleted\":%lld}\n", q.patient_id, n);
     return send_doc(r, conn, 200, &b);
 }
 
 /* ---- GET /v1/audit ------------------------------------------------------------------ */
 
 typedef struct audit_ctx {
-    sbuf *b;
+    gp_strbuf *b;
     long long n, last;
 } audit_ctx;
 
@@ -376,7 +339,7 @@ static int add_audit(void *cls, const gp_rec_audit_row *a)
         snprintf(cnt, sizeof cnt, "%lld", a->count);
     else
         snprintf(cnt, sizeof cnt, "null");
-    sb_fmt(c->b,
+    gp_strbuf_printf(c->b,
            "%s{\"id\":%lld,\"time\":\"%s\",\"key_id\":\"%.20s\",\"clinician_id\":\"%.64s\","
            "\"patient_id\":%s,\"action\":\"%.32s\",\"outcome\":\"%.16s\",\"record_id\":%s,"
            "\"count\":%s}",
@@ -394,8 +357,8 @@ enum MHD_Result gp_h_audit_get(gp_server *s, gp_req *r, struct MHD_Connection *c
     enum MHD_Result ret;
     if (!parse_query(r, conn, &q, 0, AUDIT_DEFAULT, AUDIT_MAX, &limit, &before, &ret))
         return ret;
-    sbuf b = {0};
-    sb_fmt(&b, "{\"entries\":[");
+    gp_strbuf b = {0};
+    gp_strbuf_printf(&b, "{\"entries\":[");
     audit_ctx c = {&b, 0, 0};
     gp_rec_actor who = {.key_id = r->who, .clinician_id = q.clinician_id};
     char err[512];
@@ -408,8 +371,8 @@ enum MHD_Result gp_h_audit_get(gp_server *s, gp_req *r, struct MHD_Connection *c
         return storage_error(s, r, conn, "audit", st, err);
     }
     if (c.n == limit)
-        sb_fmt(&b, "],\"next_before_id\":%lld}\n", c.last);
+        gp_strbuf_printf(&b, "],\"next_before_id\":%lld}\n", c.last);
     else
-        sb_fmt(&b, "],\"next_before_id\":null}\n");
+        gp_strbuf_printf(&b, "],\"next_before_id\":null}\n");
     return send_doc(r, conn, 200, &b);
 }
