@@ -13,6 +13,7 @@
 #include <jansson.h>
 
 #include "export_internal.h"
+#include "predict_render.h"
 
 /* ---- a growing string ------------------------------------------------- */
 
@@ -273,6 +274,19 @@ const char *gp_export_file_name(gp_export_format f)
     }
 }
 
+static void render_sto_fn(gp_strbuf *b, const gp_api_request *req, const gp_zhao_result *r,
+                          const void *ctx)
+{
+    (void)ctx;
+    gp_export_render_sto(b, req, r);
+}
+
+static void render_fhir_fn(gp_strbuf *b, const gp_api_request *req, const gp_zhao_result *r,
+                           const void *ctx)
+{
+    gp_export_render_fhir(b, req, ctx, r);
+}
+
 gp_status gp_export_run(const gp_api_request *req, const gp_export_request *ex, char **out,
                         size_t *out_len, gp_api_error *err)
 {
@@ -281,40 +295,6 @@ gp_status gp_export_run(const gp_api_request *req, const gp_export_request *ex, 
         gp_api_error_set(err, 500, "internal", NULL, "internal error: bad export arguments");
         return GP_EINVAL;
     }
-    gp_status st = gp_api_validate(req, err);
-    if (st != GP_OK)
-        return st;
-    size_t nb = gp_zhao_result_bytes(req->options.samples);
-    void *storage = malloc(nb);
-    if (storage == NULL) {
-        gp_api_error_set(err, 500, "internal", NULL, "out of memory for %zu samples",
-                         req->options.samples);
-        return GP_ESIZE;
-    }
-    gp_zhao_result r;
-    st = gp_zhao_result_bind(&r, storage, nb, req->options.samples);
-    if (st == GP_OK)
-        st = gp_zhao_predict(&req->input, &req->options, &r, NULL);
-    if (st != GP_OK) {
-        free(storage);
-        gp_api_error_set(err, 500, "internal", NULL, "prediction failed: %s", gp_strerror(st));
-        return st;
-    }
-    gp_strbuf b = {0};
-    if (ex->format == GP_EXPORT_STO)
-        gp_export_render_sto(&b, req, &r);
-    else
-        gp_export_render_fhir(&b, req, ex, &r);
-    free(storage);
-    if (b.failed || b.p == NULL) {
-        int numeric = b.failed == 2;
-        free(b.p);
-        gp_api_error_set(err, 500, "internal", NULL, "%s",
-                         numeric ? "prediction failed: a non-finite value in the output"
-                                 : "out of memory while rendering the export");
-        return numeric ? GP_ENUMERIC : GP_ESIZE;
-    }
-    *out = b.p;
-    *out_len = b.len;
-    return GP_OK;
+    return gp_api_predict_render(req, ex->format == GP_EXPORT_STO ? render_sto_fn : render_fhir_fn,
+                                 ex, "export", out, out_len, err);
 }

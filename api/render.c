@@ -21,6 +21,7 @@
 
 #include "gp_api.h"
 #include "gp_strbuf.h"
+#include "predict_render.h"
 #include "gp_numfmt.h"
 #include "gp_units.h"
 
@@ -263,13 +264,10 @@ static void render_csv(gp_strbuf *b, const gp_api_request *req, const gp_zhao_re
     }
 }
 
-gp_status gp_api_run(const gp_api_request *req, gp_api_format format, char **out,
-                     size_t *out_len, gp_api_error *err)
+gp_status gp_api_predict_render(const gp_api_request *req, gp_api_renderer fn,
+                                const void *ctx, const char *what, char **out,
+                                size_t *out_len, gp_api_error *err)
 {
-    if (req == NULL || out == NULL || out_len == NULL) {
-        gp_api_error_set(err, 500, "internal", NULL, "internal error: bad arguments");
-        return GP_EINVAL;
-    }
     gp_status st = gp_api_validate(req, err);
     if (st != GP_OK)
         return st;
@@ -296,22 +294,47 @@ gp_status gp_api_run(const gp_api_request *req, gp_api_format format, char **out
     }
 
     gp_strbuf b = {0};
-    if (format == GP_API_FORMAT_CSV)
-        render_csv(&b, req, &r);
-    else
-        render_json(&b, req, &r);
+    fn(&b, req, &r, ctx);
     free(storage);
     if (b.failed || b.p == NULL) {
         int numeric = b.failed == 2;
         free(b.p);
-        gp_api_error_set(err, 500, "internal", NULL, "%s",
-                         numeric ? "prediction failed: a non-finite value in the output"
-                                 : "out of memory while rendering the prediction");
+        if (numeric)
+            gp_api_error_set(err, 500, "internal", NULL,
+                             "prediction failed: a non-finite value in the output");
+        else
+            gp_api_error_set(err, 500, "internal", NULL, "out of memory while rendering the %s",
+                             what);
         return numeric ? GP_ENUMERIC : GP_ESIZE;
     }
     *out = b.p;
     *out_len = b.len;
     return GP_OK;
+}
+
+static void render_csv_fn(gp_strbuf *b, const gp_api_request *req, const gp_zhao_result *r,
+                          const void *ctx)
+{
+    (void)ctx;
+    render_csv(b, req, r);
+}
+
+static void render_json_fn(gp_strbuf *b, const gp_api_request *req, const gp_zhao_result *r,
+                           const void *ctx)
+{
+    (void)ctx;
+    render_json(b, req, r);
+}
+
+gp_status gp_api_run(const gp_api_request *req, gp_api_format format, char **out,
+                     size_t *out_len, gp_api_error *err)
+{
+    if (req == NULL || out == NULL || out_len == NULL) {
+        gp_api_error_set(err, 500, "internal", NULL, "internal error: bad arguments");
+        return GP_EINVAL;
+    }
+    return gp_api_predict_render(req, format == GP_API_FORMAT_CSV ? render_csv_fn : render_json_fn,
+                                 NULL, "prediction", out, out_len, err);
 }
 
 void gp_api_mark_cached(char *doc, size_t len)
