@@ -28,7 +28,7 @@ FUZZ_SHORT_SECONDS ?= 10
 REQ_FUZZ_SRC := $(sort $(wildcard tests/fuzz/fuzz_request_*.c))
 REQ_FUZZ_BIN := $(REQ_FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/fuzz/%)
 # api/ and core/ built again with clang, instrumented (the libraries are gcc's)
-REQ_FUZZ_LIB_SRC := $(sort $(wildcard api/*.c)) $(CORE_SRC)
+REQ_FUZZ_LIB_SRC := $(sort $(wildcard api/*.c api/lab/*.c)) $(CORE_SRC)
 REQ_FUZZ_FLAGS := -std=c11 -D_POSIX_C_SOURCE=200809L -g -O1 -Iinclude \
         -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 
