@@ -198,7 +198,22 @@ static void render_json(gp_strbuf *b, const gp_api_request *req, const gp_zhao_r
     sb_num(b, conv_apply(C_FORCE, norm, r->mean_grf_vertical_N, mass), SERIES_DIGITS);
     gp_strbuf_printf(b, ",\"mean_grf_anterior_%s\":", fs);
     sb_num(b, conv_apply(C_FORCE, norm, r->mean_grf_anterior_N, mass), SERIES_DIGITS);
+    gp_strbuf_printf(b, ",\"min_stance_grf_vertical_%s\":", fs);
+    sb_num(b, conv_apply(C_FORCE, norm, r->min_stance_grf_vertical_N, mass), SERIES_DIGITS);
     gp_strbuf_put(b, "},");
+    /* The model's own plausibility check (gp_zhao_result): the ground can
+     * only push. Clients should show this beside the curves. */
+    gp_strbuf_put(b, "\"warnings\":[");
+    if (r->min_stance_grf_vertical_N < 0.0) {
+        gp_strbuf_printf(b, "{\"code\":\"implausible_ground_force\",\"message\":\"for these "
+                            "inputs the model asks the ground to pull a stance foot (vertical GRF "
+                            "%.3g %%BW at %.0f %% of the cycle): the curves are not physical; a "
+                            "longer double support or a slower cadence is within the model's "
+                            "range\"}",
+                         gp_force_to_percent_bw(r->min_stance_grf_vertical_N, mass),
+                         100.0 * r->min_stance_grf_at_fraction);
+    }
+    gp_strbuf_put(b, "],");
 
     gp_strbuf_put(b, "\"units\":{\"cycle_fraction\":\"1\",\"time_s\":\"s\",\"phase\":\"name\"");
     for (int i = 0; i < GP_ZHAO_SIDE_SERIES; i++)

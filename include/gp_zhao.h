@@ -150,6 +150,14 @@ typedef struct gp_zhao_result {
     double cycle_period_s;
     double mean_grf_vertical_N;    /**< over samples 0 .. n-2 (one period) */
     double mean_grf_anterior_N;
+    /** Physical plausibility: the smallest vertical GRF under a foot that is
+     *  on the ground [N], and the cycle fraction where it occurs. Negative
+     *  means the ground would have to pull the foot down: the inputs lie
+     *  where the model (the Table 1 angles driving rigid limbs) is no longer
+     *  physical, typically a very short double support with a fast cadence
+     *  and long legs (docs/model.md section 8). */
+    double min_stance_grf_vertical_N;
+    double min_stance_grf_at_fraction;
 } gp_zhao_result;
 
 /** Bytes of storage a result of n samples needs (doubles, then phases). */

@@ -817,7 +817,7 @@ gp_status gp_zhao_predict(const gp_zhao_input *in, const gp_zhao_options *opt,
     const double T = 1.0 / in->cadence_strides_per_s;
     zhao_ctx cx;
     ctx_init(&cx, in, opt, &body);
-    double sum_fy = 0.0, sum_fx = 0.0;
+    double sum_fy = 0.0, sum_fx = 0.0, min_fy = INFINITY, min_at = 0.0;
     for (size_t i = 0; i < n; i++) {
         const double c = (double)i / (double)(n - 1);
         const double t = c * T;
@@ -841,6 +841,11 @@ gp_status gp_zhao_predict(const gp_zhao_input *in, const gp_zhao_options *opt,
             sd->grf_vertical_N[i] = o.grf_vertical_N[k];
             sd->grf_anterior_N[i] = o.grf_anterior_N[k];
         }
+        for (int k = 0; k < 2; k++)
+            if (s.stance[k] && s.load_share[k] > 0.0 && o.grf_vertical_N[k] < min_fy) {
+                min_fy = o.grf_vertical_N[k];
+                min_at = c;
+            }
         res->grf_total_vertical_N[i] = o.grf_vertical_N[0] + o.grf_vertical_N[1];
         res->grf_total_anterior_N[i] = o.grf_anterior_N[0] + o.grf_anterior_N[1];
         if (i + 1 < n) {
@@ -856,5 +861,7 @@ gp_status gp_zhao_predict(const gp_zhao_input *in, const gp_zhao_options *opt,
     res->cycle_period_s = T;
     res->mean_grf_vertical_N = sum_fy / (double)(n - 1);
     res->mean_grf_anterior_N = sum_fx / (double)(n - 1);
+    res->min_stance_grf_vertical_N = isfinite(min_fy) ? min_fy : 0.0;
+    res->min_stance_grf_at_fraction = min_at;
     return GP_OK;
 }

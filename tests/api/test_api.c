@@ -265,6 +265,36 @@ static void test_render_json(void **state)
     free(doc);
 }
 
+/* The model's plausibility warning: none for an ordinary walker; present,
+ * with its code, where the model asks the ground to pull a stance foot
+ * (long legs, 180 steps/min, 4 % double support; see test_zhao.c). */
+static void test_render_warnings(void **state)
+{
+    (void)state;
+    const char *bodies[2] = {
+        "{\"leg_length_cm\":92,\"body_mass_kg\":72,\"cadence_steps_per_min\":110}",
+        "{\"leg_length_m\":1.2,\"body_mass_kg\":80,\"cadence_strides_per_s\":1.5,"
+        "\"double_support_fraction\":0.04}"};
+    for (int k = 0; k < 2; k++) {
+        gp_api_request r = parse_ok(bodies[k]);
+        char *doc;
+        size_t len;
+        gp_api_error e;
+        assert_int_equal(gp_api_run(&r, GP_API_FORMAT_JSON, &doc, &len, &e), GP_OK);
+        json_error_t je;
+        json_t *j = json_loadb(doc, len, 0, &je);
+        assert_non_null(j);
+        json_t *w = json_object_get(j, "warnings");
+        assert_true(json_is_array(w));
+        assert_int_equal(json_array_size(w), (size_t)k);
+        if (k == 1)
+            assert_string_equal(json_string_value(json_object_get(json_array_get(w, 0), "code")),
+                                "implausible_ground_force");
+        json_decref(j);
+        free(doc);
+    }
+}
+
 static void test_render_csv(void **state)
 {
     (void)state;
@@ -353,6 +383,7 @@ int main(void)
         cmocka_unit_test(test_errors),            cmocka_unit_test(test_error_json),
         cmocka_unit_test(test_cache_key_and_etag), cmocka_unit_test(test_render_json),
         cmocka_unit_test(test_render_csv),        cmocka_unit_test(test_openapi),
+        cmocka_unit_test(test_render_warnings),
         cmocka_unit_test(test_variants_list),
     };
     return cmocka_run_group_tests_name("api", tests, NULL, NULL);

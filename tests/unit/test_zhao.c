@@ -360,6 +360,36 @@ static void test_phases_events_and_means(void **state)
     tu_result_free(&t);
 }
 
+/* The plausibility report: the reference subject's stance feet are always
+ * pressed on (min > 0, and it is the minimum of the reported series); at
+ * the corner a review found — 1.2 m legs, 1.5 strides/s, 4 % double
+ * support — the model asks the ground to pull (min < 0). */
+static void test_min_stance_grf_reports_implausible_inputs(void **state)
+{
+    (void)state;
+    gp_zhao_input in = tu_reference_input();
+    gp_zhao_options opt = gp_zhao_options_default();
+    tu_result t;
+    tu_predict(&in, &opt, &t);
+    assert_true(t.r.min_stance_grf_vertical_N > 0.0);
+    double m = INFINITY;
+    for (size_t i = 0; i < t.r.samples; i++)
+        for (int k = 0; k < 2; k++) {
+            const double *fy = k ? t.r.right.grf_vertical_N : t.r.left.grf_vertical_N;
+            if (fy[i] > 0.0 && fy[i] < m)
+                m = fy[i];
+        }
+    assert_true(t.r.min_stance_grf_vertical_N <= m + 1e-9);
+    tu_result_free(&t);
+
+    gp_zhao_input fast = {1.2, 80.0, 1.5};
+    opt.double_support_fraction = 0.04;
+    tu_predict(&fast, &opt, &t);
+    assert_true(t.r.min_stance_grf_vertical_N < 0.0);
+    assert_true(t.r.min_stance_grf_at_fraction >= 0.0 && t.r.min_stance_grf_at_fraction <= 1.0);
+    tu_result_free(&t);
+}
+
 /* ---- analytic derivatives = finite differences ------------------------- */
 
 /* Central differences with h = 1e-6 s: truncation O(h^2 f^3 phi) ~ 1e-11,
@@ -631,6 +661,7 @@ int main(void)
         cmocka_unit_test(test_right_is_left_half_cycle_later),
         cmocka_unit_test(test_left_knee_peak_in_swing),
         cmocka_unit_test(test_phases_events_and_means),
+        cmocka_unit_test(test_min_stance_grf_reports_implausible_inputs),
         cmocka_unit_test(test_derivatives_match_finite_differences),
         cmocka_unit_test(test_hip_path_continuous_at_phase_changes),
         cmocka_unit_test(test_lagrangian_equals_newton_euler),
