@@ -144,7 +144,9 @@
         };
         comparison = null;
         render();
-        status('Predicted: ' + PLOTS.length + ' plots, ' + r.doc.options.samples + ' samples each.');
+        var warn = (r.doc.warnings || []).map(function (w) { return w.message; }).join(' ');
+        status(warn ? 'Warning: ' + warn
+                    : 'Predicted: ' + PLOTS.length + ' plots, ' + r.doc.options.samples + ' samples each.');
         setExports(true);
         if (measured) compare();
         if (focusResults) {
