@@ -272,7 +272,8 @@ gp_status gp_api_parse_json(const char *body, size_t len, gp_api_request *out,
         gp_api_error_set(err, 500, "internal", NULL, "internal error: no body");
         return GP_EINVAL;
     }
-    json_t *root = gp_api_json_load(body, len, 1, err);
+    /* never quote the parser's text: a body may carry a patient reference */
+    json_t *root = gp_api_json_load(body, len, 0, err);
     if (root == NULL)
         return GP_EINVAL;
     gp_status st = GP_OK;

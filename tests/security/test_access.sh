@@ -134,6 +134,10 @@ t_no_patient_data_in_logs_or_errors() {
     call "$R_TOK" GET "/v1/records?patient_id=Smith%2C%20John" && status_is 422 && ! body_has Smith || return 1
     call "$R_TOK" POST /v1/records -H "$JSON" -d "{\"patient_id\":\"$PATIENT\",\"clinician_id\":\"$CLIN\",\"leg_length_cm\":500,\"body_mass_kg\":72,\"cadence_steps_per_min\":110}" &&
         status_is 422 && ! body_has "$PATIENT" || return 1
+    # a malformed prediction body carrying a FHIR patient reference: the
+    # parser's text (which quotes the body) is not echoed
+    call "$P_TOK" POST /v1/predictions -H "$JSON" -d '{"format":"fhir","patient_reference" "Patient/MRN-4711"}' &&
+        status_is 400 && ! body_has 'MRN-4711' || return 1
     ! grep -q -- "$PATIENT\|$CLIN\|other-patient\|Smith" "$LOG" &&
         grep -q 'event=access method=POST path=/v1/records status=201' "$LOG"
 }
