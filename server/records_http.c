@@ -163,6 +163,10 @@ static int parse_query(gp_req *r, struct MHD_Connection *conn, query *q, int nee
         gp_api_error_set(&e, 422, "duplicate_field", NULL, "a query parameter is repeated");
     } else if (need_patient && q->patient_id == NULL) {
         gp_api_error_set(&e, 422, "missing_field", "patient_id", "patient_id is required");
+    } else if (need_patient && q->clinician_id == NULL) {
+        /* every patient-linked read and erasure is audited with who asked */
+        gp_api_error_set(&e, 422, "missing_field", "clinician_id",
+                         "clinician_id (the requesting clinician, for the audit log) is required");
     } else if (q->patient_id != NULL && !gp_api_id_valid(q->patient_id)) {
         gp_api_error_set(&e, 422, "invalid_value", "patient_id",
                          "patient_id must be 1 to %d characters from A-Z a-z 0-9 . _ : / -",

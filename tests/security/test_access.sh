@@ -69,12 +69,12 @@ t_401() {
 t_403_and_roles() {
     record "$P_TOK" p1 && status_is 403 && body_has '"code":"forbidden"' &&
         body_has "role 'predict'" || return 1
-    call "$R_TOK" DELETE "/v1/records?patient_id=p1" && status_is 403 || return 1
+    call "$R_TOK" DELETE "/v1/records?patient_id=p1&clinician_id=c" && status_is 403 || return 1
     call "$R_TOK" GET /v1/audit && status_is 403 || return 1
     call "$P_TOK" GET /v1/audit && status_is 403 || return 1
     # roles include the ones below them
     call "$R_TOK" GET "/v1/predictions?$Q" && status_is 200 || return 1
-    call "$A_TOK" GET "/v1/records?patient_id=p1" && status_is 200 || return 1
+    call "$A_TOK" GET "/v1/records?patient_id=p1&clinician_id=c" && status_is 200 || return 1
     call "$P_TOK" GET /metrics && status_is 200 || return 1
     grep -q "key=${P_TOK#gpk_}" "$LOG" && return 1 # the log names the id only, not the secret
     grep -q "key=$(echo "$P_TOK" | cut -c5-20)" "$LOG"
@@ -95,18 +95,18 @@ t_records_flow() {
     call "$R_TOK" GET "/v1/records?patient_id=$PATIENT&clinician_id=$CLIN" && status_is 200 &&
         [ "$(grep -o '"id":[0-9]*,"created"' "$T/body" | wc -l)" -eq 3 ] &&
         body_has '"next_after_id":null' || return 1
-    call "$R_TOK" GET "/v1/records?patient_id=$PATIENT&limit=2" && status_is 200 || return 1
+    call "$R_TOK" GET "/v1/records?patient_id=$PATIENT&clinician_id=$CLIN&limit=2" && status_is 200 || return 1
     next=$(sed -n 's/.*"next_after_id":\([0-9]*\)}.*/\1/p' "$T/body")
     [ -n "$next" ] || return 1
-    call "$R_TOK" GET "/v1/records?patient_id=$PATIENT&after_id=$next" &&
+    call "$R_TOK" GET "/v1/records?patient_id=$PATIENT&clinician_id=$CLIN&after_id=$next" &&
         [ "$(grep -o '"id":[0-9]*,"created"' "$T/body" | wc -l)" -eq 1 ] || return 1
     # bad queries
     call "$R_TOK" GET "/v1/records" && status_is 422 && body_has '"field":"patient_id"' || return 1
-    call "$R_TOK" GET "/v1/records?patient_id=$PATIENT&sort=x" && status_is 422 || return 1
+    call "$R_TOK" GET "/v1/records?patient_id=$PATIENT&clinician_id=$CLIN&sort=x" && status_is 422 || return 1
     # erasure (admin), then nothing is left of that patient; the other stays
     call "$A_TOK" DELETE "/v1/records?patient_id=$PATIENT&clinician_id=$CLIN" && status_is 200 &&
         body_has '"deleted":3' || return 1
-    call "$R_TOK" GET "/v1/records?patient_id=$PATIENT" && status_is 200 && body_has '"records":\[\]' || return 1
+    call "$R_TOK" GET "/v1/records?patient_id=$PATIENT&clinician_id=$CLIN" && status_is 200 && body_has '"records":\[\]' || return 1
     [ "$(sqlite3 "$RDB" "SELECT count(*) FROM records WHERE patient_id='$PATIENT'")" = 0 ] &&
         [ "$(sqlite3 "$RDB" "SELECT count(*) FROM records WHERE patient_id='other-patient'")" = 1 ] &&
         [ "$(sqlite3 "$RDB" 'PRAGMA secure_delete')" -ge 0 ]
@@ -131,7 +131,10 @@ t_no_patient_data_in_logs_or_errors() {
         status_is 400 && ! body_has "$PATIENT" || return 1
     call "$R_TOK" POST /v1/records -H "$JSON" -d "{\"patient_id\":\"Smith, John\",\"clinician_id\":\"c\",$REC}" &&
         status_is 422 && ! body_has 'Smith' || return 1
-    call "$R_TOK" GET "/v1/records?patient_id=Smith%2C%20John" && status_is 422 && ! body_has Smith || return 1
+    call "$R_TOK" GET "/v1/records?patient_id=Smith%2C%20John&clinician_id=c" && status_is 422 && ! body_has Smith || return 1
+    # reads and erasures name the clinician, for the audit log
+    call "$R_TOK" GET "/v1/records?patient_id=$PATIENT" && status_is 422 &&
+        body_has '"field":"clinician_id"' || return 1
     call "$R_TOK" POST /v1/records -H "$JSON" -d "{\"patient_id\":\"$PATIENT\",\"clinician_id\":\"$CLIN\",\"leg_length_cm\":500,\"body_mass_kg\":72,\"cadence_steps_per_min\":110}" &&
         status_is 422 && ! body_has "$PATIENT" || return 1
     # a malformed prediction body carrying a FHIR patient reference: the

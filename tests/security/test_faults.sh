@@ -59,7 +59,7 @@ t_kill9_during_writes() {
     [ "$missing" -eq 0 ] || return 1
     # and the daemon starts again on it, serving the same records
     start_daemon || return 1
-    http GET "/v1/records?patient_id=w1&limit=500" -H "Authorization: Bearer $TOK" && status_is 200 || return 1
+    http GET "/v1/records?patient_id=w1&clinician_id=c&limit=500" -H "Authorization: Bearer $TOK" && status_is 200 || return 1
     [ "$(sqlite3 "$RDB" 'PRAGMA quick_check')" = ok ] && stop_daemon
 }
 
@@ -164,7 +164,7 @@ t_disk_full() {
     ns rm -f "$F/filler"
     post after-full
     status_is 201 || return 1
-    http GET "/v1/records?patient_id=after-full" -H "Authorization: Bearer $TOK" && status_is 200 &&
+    http GET "/v1/records?patient_id=after-full&clinician_id=c" -H "Authorization: Bearer $TOK" && status_is 200 &&
         body_has '"id":' || return 1
     ns sqlite3 "$F/gaitpredict-records.sqlite" 'SELECT id FROM records' | sort -n >"$T/full.stored"
     sort -n "$T/full.acked" >"$T/full.acked.s"
