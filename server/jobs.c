@@ -363,7 +363,10 @@ void gp_jobs_stop(gp_server *s)
     unsigned interrupted = 0;
     for (unsigned w = 0; w < q->workers; w++)
         if (q->running[w] != NULL) {
-            atomic_store(&q->running[w]->cancel, CANCEL_SHUTDOWN);
+            /* only an uncancelled job is re-queued by a shutdown: one the
+             * user cancelled stays cancelled (found in review) */
+            int expect = CANCEL_NONE;
+            atomic_compare_exchange_strong(&q->running[w]->cancel, &expect, CANCEL_SHUTDOWN);
             interrupted++;
         }
     size_t left = q->queued;
