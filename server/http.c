@@ -80,7 +80,19 @@ void gp_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
     if (r->dispatched)
         atomic_fetch_sub(&s->inflight, 1);
     gp_metrics_record(&s->metrics, r->route, r->status, secs);
-    /* Method, path (no query string), status, time, cache: never bodies. */
+    /* Method, path (no query string), status, time, cache: never bodies.
+     * A path that matched no route may be a client's REST-style guess with
+     * an identifier in it (/v1/records/<patient>): log its first two
+     * segments only. */
+    if (r->route == GP_ROUTE_OTHER) {
+        size_t k = 0;
+        int seg = 0;
+        for (; r->path[k]; k++)
+            if (r->path[k] == '/' && ++seg == 3)
+                break;
+        if (r->path[k] == '/')
+            snprintf(r->path + k, sizeof r->path - k, "/...");
+    }
     if (r->status != 0)
         gp_log(s, GP_LOG_INFO,
                "event=access method=%s path=%s status=%d duration_ms=%.3f cache=%s key=%s",

@@ -137,6 +137,9 @@ t_no_patient_data_in_logs_or_errors() {
         body_has '"field":"clinician_id"' || return 1
     call "$R_TOK" POST /v1/records -H "$JSON" -d "{\"patient_id\":\"$PATIENT\",\"clinician_id\":\"$CLIN\",\"leg_length_cm\":500,\"body_mass_kg\":72,\"cadence_steps_per_min\":110}" &&
         status_is 422 && ! body_has "$PATIENT" || return 1
+    # a REST-style guess with the identifier in the path: 404, and the
+    # access log keeps only the path's first segments (checked below)
+    call "$R_TOK" GET "/v1/records/$PATIENT" && status_is 404 || return 1
     # a malformed prediction body carrying a FHIR patient reference: the
     # parser's text (which quotes the body) is not echoed
     call "$P_TOK" POST /v1/predictions -H "$JSON" -d '{"format":"fhir","patient_reference" "Patient/MRN-4711"}' &&
