@@ -259,7 +259,7 @@ json_t *gp_api_json_load(const char *body, size_t len, int quote_parser_text,
                              jerr.column, jerr.text);
         else
             gp_api_error_set(err, 400, "malformed_json", NULL,
-                             "malformed JSON (or a repeated key) at line %d, column %d",
+                             "malformed JSON, or a duplicate key, at line %d, column %d",
                              jerr.line, jerr.column);
     }
     return root;
@@ -453,6 +453,21 @@ static int starts_with(const char *s, const char *prefix)
  * Turn the core's canonical SI field error into one naming the field the
  * client sent, in its unit. Conversions go through gp_units.h only.
  */
+
+/* A limit shown in the client's unit (e.g. 0.6 m = 23.62204724 in) rounded
+ * to 6 significant digits towards the inside of the range, so that the value
+ * a message shows is one the API accepts; exact limits stay as they are. */
+static double round_inward(double x, int up)
+{
+    if (!(x != 0.0) || !isfinite(x))
+        return x;
+    const double scale = pow(10.0, 5.0 - floor(log10(fabs(x))));
+    const double y = x * scale, r = round(y);
+    if (fabs(y - r) < 1e-6)
+        return r / scale;
+    return (up ? ceil(y) : floor(y)) / scale;
+}
+
 static void convert_field_error(const gp_api_request *req, gp_status st,
                                 const gp_field_error *fe, gp_api_error *err)
 {
@@ -531,7 +546,8 @@ static void convert_field_error(const gp_api_request *req, gp_status st,
                          got);
     else
         gp_api_error_set(err, 422, "out_of_range", name,
-                         "%s must be between %.6g and %.6g%s%s (got %.10g)", name, lo, hi,
+                         "%s must be between %.6g and %.6g%s%s (got %.10g)", name,
+                         round_inward(lo, 1), round_inward(hi, 0),
                          unit[0] == ' ' || unit[0] == '\0' ? "" : " ", unit, got);
 }
 

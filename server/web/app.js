@@ -48,6 +48,16 @@
   }
   function prettyUnit(u) { return String(u).replace(/\*/g, '\u00b7'); }
   function short(v) { return String(Number(v.toPrecision(6))); }
+  // A limit rounded to 6 significant digits towards the inside of the range,
+  // as the API's messages show it, so a number copied from the message is
+  // accepted (0.6 m = 23.62204724 in shows as 23.6221, not 23.622).
+  function inward(x, up) {
+    if (!x || !isFinite(x)) return String(x);
+    var scale = Math.pow(10, 5 - Math.floor(Math.log10(Math.abs(x))));
+    var y = x * scale, r = Math.round(y);
+    if (Math.abs(y - r) < 1e-6) return String(r / scale);
+    return String((up ? Math.ceil(y) : Math.floor(y)) / scale);
+  }
   function unitLabel(f) {
     var s = $(f.unit);
     return s.options[s.selectedIndex].text;
@@ -74,7 +84,7 @@
 
   function showHint(f) {
     var key = $(f.unit).value, r = ranges && ranges[key];
-    $(f.id + '-hint').textContent = r ? 'Accepted: ' + short(r.min) + '\u2013' + short(r.max) + ' ' + r.unit : '\u00a0';
+    $(f.id + '-hint').textContent = r ? 'Accepted: ' + inward(r.min, true) + '\u2013' + inward(r.max, false) + ' ' + r.unit : '\u00a0';
   }
 
   /* null if fine, else the message (the same range the API applies) */
@@ -84,7 +94,7 @@
     var p = parseNumber(raw);
     if (!p) return 'Enter a number, e.g. ' + f.example + '.';
     if (r && (p.value < r.min || p.value > r.max))
-      return 'Must be between ' + short(r.min) + ' and ' + short(r.max) + ' ' + r.unit + '.';
+      return 'Must be between ' + inward(r.min, true) + ' and ' + inward(r.max, false) + ' ' + r.unit + '.';
     return null;
   }
 

@@ -268,6 +268,38 @@ static void test_render_json(void **state)
 /* The model's plausibility warning: none for an ordinary walker; present,
  * with its code, where the model asks the ground to pull a stance foot
  * (long legs, 180 steps/min, 4 % double support; see test_zhao.c). */
+/* The limits a range message shows in inches and pounds are ones the API
+ * accepts (shown rounded inwards; found in review: 23.622 in was shown and
+ * refused). Each limit is read back out of the message and submitted. */
+static void test_range_limits_shown_are_accepted(void **state)
+{
+    (void)state;
+    const char *fields[2][2] = {{"leg_length_in", "\"body_mass_kg\":72"},
+                                {"body_mass_lb", "\"leg_length_m\":0.9"}};
+    const double bad[2] = {10.0, 10.0};
+    for (int k = 0; k < 2; k++) {
+        char body[256];
+        snprintf(body, sizeof body, "{\"%s\":%g,%s,\"cadence_steps_per_min\":110}", fields[k][0],
+                 bad[k], fields[k][1]);
+        gp_api_request r;
+        gp_api_error e;
+        assert_int_not_equal(gp_api_parse_json(body, strlen(body), &r, &e) == GP_OK &&
+                                 gp_api_validate(&r, &e) == GP_OK,
+                             1);
+        const char *m = strstr(e.message, "between ");
+        assert_non_null(m);
+        double lo = 0.0, hi = 0.0;
+        assert_int_equal(sscanf(m, "between %lf and %lf", &lo, &hi), 2);
+        const double lim[2] = {lo, hi};
+        for (int j = 0; j < 2; j++) {
+            snprintf(body, sizeof body, "{\"%s\":%.17g,%s,\"cadence_steps_per_min\":110}",
+                     fields[k][0], lim[j], fields[k][1]);
+            gp_api_request ok = parse_ok(body);
+            assert_int_equal(gp_api_validate(&ok, &e), GP_OK);
+        }
+    }
+}
+
 static void test_render_warnings(void **state)
 {
     (void)state;
@@ -384,6 +416,7 @@ int main(void)
         cmocka_unit_test(test_cache_key_and_etag), cmocka_unit_test(test_render_json),
         cmocka_unit_test(test_render_csv),        cmocka_unit_test(test_openapi),
         cmocka_unit_test(test_render_warnings),
+        cmocka_unit_test(test_range_limits_shown_are_accepted),
         cmocka_unit_test(test_variants_list),
     };
     return cmocka_run_group_tests_name("api", tests, NULL, NULL);

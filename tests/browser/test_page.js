@@ -151,7 +151,7 @@ async function main() {
       assert(hint.includes(String(r.min)) && hint.includes(String(r.max)) && hint.includes('cm'), 'leg hint: ' + hint);
       await page.selectOption('#mass-unit', 'body_mass_lb');
       const mh = await page.textContent('#mass-hint');
-      assert(mh.includes('66.1387') && mh.includes('551.156') && mh.includes('lb'), 'lb hint: ' + mh);
+      assert(mh.includes('66.1387') && mh.includes('551.155') && mh.includes('lb'), 'lb hint: ' + mh);
       await page.selectOption('#mass-unit', 'body_mass_kg');
       await shot(page, 'tablet-empty.png', false);
     });
@@ -165,13 +165,13 @@ async function main() {
       assert(await page.getAttribute('#leg', 'aria-invalid') === 'true', 'aria-invalid');
       await page.selectOption('#leg-unit', 'leg_length_in');
       const msgIn = await page.textContent('#leg-error');
-      assert(msgIn.includes('between 23.622 and 47.2441 in'), 'inch message: ' + msgIn);
+      assert(msgIn.includes('between 23.6221 and 47.244 in'), 'inch message: ' + msgIn);
       const formAfter = await page.locator('#predict-form').boundingBox();
       assert(Math.abs(formAfter.height - formBefore.height) <= 1, 'a message moves the form: ' +
         formBefore.height + ' -> ' + formAfter.height);
       // the daemon says the same for the same number and unit
       const api = await (await fetch(base + '/v1/predictions?leg_length_in=200&body_mass_kg=72&cadence_steps_per_min=110')).json();
-      assert(api.error.message.includes('between 23.622 and 47.2441 in'), 'api: ' + api.error.message);
+      assert(api.error.message.includes('between 23.6221 and 47.244 in'), 'api: ' + api.error.message);
       await page.fill('#cad', 'abc');
       let requests = 0;
       const count = (r) => { if (r.url().includes('/v1/predictions')) requests++; };

@@ -40,7 +40,7 @@ t_inch_pound_fields() {
     http GET '/v1/predictions?leg_length_in=36&body_mass_lb=160&cadence_steps_per_min=110&samples=3' &&
         status_is 200 && body_has '"leg_length_m":0.914[34]' || return 1
     http GET '/v1/predictions?leg_length_in=50&body_mass_lb=160&cadence_steps_per_min=110' &&
-        status_is 422 && body_has 'leg_length_in must be between 23.622 and 47.2441 in (got 50)'
+        status_is 422 && body_has 'leg_length_in must be between 23.6221 and 47.244 in (got 50)'
 }
 t_format_csv_equals_accept_csv() {
     http GET "/v1/predictions?$Q&format=csv" && status_is 200 &&
