@@ -100,6 +100,9 @@ typedef struct gp_server {
     gp_hot *hot; /**< NULL when --hot-cache-bytes is 0 */
     gp_metrics metrics;
     atomic_int inflight; /**< requests between first callback and completion */
+    /** Bytes of request-body buffers held by all requests together; bounded
+     *  by GP_BODY_BUDGET_UPLOADS x max_upload_bytes (server/http.c). */
+    atomic_size_t body_bytes;
     struct timespec started;
     struct gp_security *sec; /**< keys, records, limits, TLS (gp_security.h) */
     struct gp_jobs *jobs;    /**< Ren job queue and workers (gp_jobs.h) */
@@ -119,6 +122,7 @@ typedef struct gp_req {
     char *body;
     size_t body_len, body_cap;
     size_t body_max;     /**< this route's body cap (set when the headers are routed) */
+    size_t body_reserved; /**< bytes of the daemon's body budget held (server/http.c) */
     int too_large;
     int out_format;      /**< gp_export_format asked for by format=, 0: by Accept */
 } gp_req;

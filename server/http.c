@@ -18,6 +18,28 @@
 #include "gp_security.h"
 #include "gp_server.h"
 
+
+/* All requests together may buffer this many maximal uploads; beyond it a
+ * request is answered 503 instead of growing the daemon without bound:
+ * 1024 connections x 8 MiB would be 8 GiB (found in review). */
+#define GP_BODY_BUDGET_UPLOADS 8
+
+/** Take `want` bytes of the daemon's body budget for this request (no-op
+ *  when it already holds that much); 0 if the budget cannot cover it. */
+static int reserve_body(gp_server *s, gp_req *r, size_t want)
+{
+    if (want <= r->body_reserved)
+        return 1;
+    const size_t grow = want - r->body_reserved;
+    const size_t budget = GP_BODY_BUDGET_UPLOADS * (s->cfg->max_upload_bytes + 1);
+    if (atomic_fetch_add(&s->body_bytes, grow) + grow > budget) {
+        atomic_fetch_sub(&s->body_bytes, grow);
+        return 0;
+    }
+    r->body_reserved = want;
+    return 1;
+}
+
 static double seconds_since(const struct timespec *t0)
 {
     struct timespec t;
@@ -101,6 +123,7 @@ void gp_http_completed(void *cls, struct MHD_Connection *conn, void **req_cls,
         gp_log(s, GP_LOG_INFO,
                "event=access method=%s path=%s status=- duration_ms=%.3f cache=- outcome=%s key=%s",
                r->method, r->path, secs * 1e3, termination_name(toe), r->who);
+    atomic_fetch_sub(&s->body_bytes, r->body_reserved);
     free(r->body);
     free(r);
     *req_cls = NULL;
@@ -259,6 +282,12 @@ static enum MHD_Result dispatch_headers(gp_server *s, gp_req *r, struct MHD_Conn
             /* Refused before reading: MHD closes the connection after this. */
             return gp_http_error(r, conn, 413, "body_too_large", msg);
         }
+        /* Reserve the whole body now, so a request admitted to the budget
+         * can always finish; one that does not fit is refused before its
+         * body is read. */
+        if (!reserve_body(s, r, (size_t)n + 1))
+            return gp_http_error(r, conn, 503, "busy",
+                                 "too many large requests at once; try again shortly");
     }
     const char *ct = MHD_lookup_connection_value(conn, MHD_HEADER_KIND,
                                                  MHD_HTTP_HEADER_CONTENT_TYPE);
@@ -268,12 +297,14 @@ static enum MHD_Result dispatch_headers(gp_server *s, gp_req *r, struct MHD_Conn
     return MHD_YES;
 }
 
+
 /** Collect a chunk of body, or discard it once beyond the limit. */
 static void take_body(gp_server *s, gp_req *r, const char *data, size_t n)
 {
-    (void)s;
     size_t max = r->body_max;
-    if (r->too_large || n > max - r->body_len) {
+    if (r->too_large) /* keep the first reason: 1 too large, 2 no memory (503) */
+        return;
+    if (n > max - r->body_len) {
         r->too_large = 1;
         return;
     }
@@ -283,6 +314,11 @@ static void take_body(gp_server *s, gp_req *r, const char *data, size_t n)
             cap *= 2;
         if (cap > max + 1)
             cap = max + 1;
+        /* a body without Content-Length (chunked) reserves as it grows */
+        if (!reserve_body(s, r, cap)) {
+            r->too_large = 2; /* the daemon's body budget is spent: answered 503 */
+            return;
+        }
         char *nb = realloc(r->body, cap);
         if (nb == NULL) {
             r->too_large = 2; /* out of memory: answered 503 */

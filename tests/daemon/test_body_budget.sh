@@ -1,0 +1,39 @@
+#!/bin/sh
+# gaitpredictd: the daemon-wide budget for buffered request bodies
+# (server/http.c, GP_BODY_BUDGET_UPLOADS = 8 maximal uploads). With
+# --max-upload-bytes 4096 the budget is ~32 KiB: sixteen slow 4000-byte
+# uploads at once cannot all be buffered, so some are answered 503, none is
+# lost to a crash, and once they are done the budget is free again.
+here=$(dirname "$0")
+. "$here/lib.sh"
+: "${GAITPREDICTD:?set GAITPREDICTD to the daemon binary}"
+
+head -c 4000 /dev/zero | tr '\0' 'x' > "$T/upload.csv"
+
+t_budget() {
+    start_daemon --max-upload-bytes 4096 --max-connections 64 || return 1
+    i=0
+    while [ $i -lt 16 ]; do
+        # 1000 bytes/s: each body takes ~4 s to arrive, so all overlap
+        curl -s -o /dev/null -w '%{http_code}\n' --max-time 20 --limit-rate 1000 \
+            -H 'Content-Type: text/csv' --data-binary @"$T/upload.csv" \
+            "http://127.0.0.1:$PORT/v1/inverse-dynamics" >>"$T/codes" &
+        i=$((i + 1))
+    done
+    wait_curls=0
+    while [ "$(wc -l <"$T/codes" 2>/dev/null || echo 0)" -lt 16 ] && [ $wait_curls -lt 300 ]; do
+        sleep 0.1
+        wait_curls=$((wait_curls + 1))
+    done
+    n503=$(grep -c '^503$' "$T/codes")
+    nother=$(grep -vc '^503$' "$T/codes")
+    echo "body budget: $n503 of 16 uploads refused with 503, $nother answered otherwise"
+    [ "$n503" -ge 1 ] && [ "$nother" -ge 1 ] || { cat "$T/codes"; return 1; }
+    # the budget is released: a later upload is read and answered (422: not a valid trial)
+    http POST /v1/inverse-dynamics -H 'Content-Type: text/csv' --data-binary @"$T/upload.csv" &&
+        [ "$STATUS" != 503 ] || { echo "still refused: $STATUS"; return 1; }
+    http GET /v1/health && status_is 200 && stop_daemon
+}
+
+check body_budget_503_then_released t_budget
+finish
