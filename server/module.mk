@@ -23,7 +23,7 @@ all: $(SERVER_BIN)
 
 # Start the daemon on its embedded defaults (127.0.0.1:8080,
 # ./gaitpredict-cache.sqlite). exec: signals reach the daemon itself.
-run: $(SERVER_BIN)
+run: all $(SERVER_BIN)
 	exec $(SERVER_BIN)
 
 DAEMON_TESTS := $(sort $(wildcard tests/daemon/test_*.sh))
