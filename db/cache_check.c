@@ -16,9 +16,9 @@
 #include <sqlite3.h>
 
 #include "gp_records.h"
+#include "dbfile.h"
 
-/** 1: SQLite header; 0: something else; -1: absent or empty. */
-static int header_kind(const char *path)
+int gp_db_file_kind(const char *path)
 {
     FILE *f = fopen(path, "rb");
     if (f == NULL)
@@ -63,7 +63,7 @@ gp_cache_check gp_cache_check_file(const char *path, char *moved_to, size_t move
 {
     if (moved_to != NULL && moved_len > 0)
         moved_to[0] = '\0';
-    int h = header_kind(path);
+    int h = gp_db_file_kind(path);
     if (h < 0)
         return GP_CACHE_ABSENT;
     if (h == 0)

@@ -15,6 +15,7 @@
 
 #include "gp_records.h"
 #include "pool.h"
+#include "dbfile.h"
 
 static const char *const MIGRATIONS[GP_REC_SCHEMA_VERSION] = {
     "CREATE TABLE api_keys ("
@@ -191,20 +192,6 @@ static int pragma_int(sqlite3 *db, const char *sql, long long *out)
     return rc == SQLITE_ROW ? SQLITE_OK : rc;
 }
 
-/** The first 16 bytes: 1 SQLite, 0 something else, -1 absent or empty. */
-static int sqlite_header(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    if (f == NULL)
-        return -1;
-    char h[16];
-    size_t n = fread(h, 1, sizeof h, f);
-    fclose(f);
-    if (n == 0)
-        return -1;
-    return n == sizeof h && memcmp(h, "SQLite format 3", 16) == 0;
-}
-
 static int exec(sqlite3 *db, const char *sql)
 {
     return sqlite3_exec(db, sql, NULL, NULL, NULL);
@@ -297,7 +284,7 @@ static gp_rec_status conn_open(conn *c, const gp_rec_config *cfg, int first, cha
 {
     memset(c, 0, sizeof *c);
     if (first) {
-        int h = sqlite_header(cfg->path);
+        int h = gp_db_file_kind(cfg->path);
         if (h == 0) {
             snprintf(errbuf, errlen,
                      "%s is not an SQLite database: refusing to use or replace it as the "
