@@ -360,6 +360,9 @@ enum MHD_Result gp_http_access(void *cls, struct MHD_Connection *conn, const cha
     }
     if (r->too_large == 2)
         return gp_http_error(r, conn, 503, "overloaded", "out of memory reading the body");
+    if (r->too_large && r->body_max == 0) /* a body where the route takes none */
+        return gp_http_error(r, conn, 400, "body_not_allowed",
+                             "this route takes no request body");
     if (r->too_large) {
         char msg[128];
         snprintf(msg, sizeof msg, "request body larger than %zu bytes", r->body_max);

@@ -35,5 +35,14 @@ t_budget() {
     http GET /v1/health && status_is 200 && stop_daemon
 }
 
+# A body on a route that takes none is the client's mistake: 400 saying so
+# (not 413 "larger than 0 bytes"), and the daemon goes on answering.
+t_no_body_route() {
+    start_daemon || return 1
+    http GET /v1/health -d '{}' && status_is 400 && body_has '"code":"body_not_allowed"' &&
+        http GET /v1/health && status_is 200 && stop_daemon
+}
+
 check body_budget_503_then_released t_budget
+check body_on_a_route_without_one_400 t_no_body_route
 finish
