@@ -1,5 +1,5 @@
 #!/bin/sh
-# gaitpredictd: the daemon-wide budget for buffered request bodies
+# gaitpredictd: request bodies — the daemon-wide budget for buffered bodies
 # (server/http.c, GP_BODY_BUDGET_UPLOADS = 8 maximal uploads). With
 # --max-upload-bytes 4096 the budget is ~32 KiB: sixteen slow 4000-byte
 # uploads at once cannot all be buffered, so some are answered 503, none is
@@ -43,6 +43,26 @@ t_no_body_route() {
         http GET /v1/health && status_is 200 && stop_daemon
 }
 
+# Graceful shutdown (issue 3): a request still arriving when SIGTERM comes is
+# read to the end and answered, then the daemon exits 0 with the database
+# closed. The upload trickles at 1000 bytes/s (~4 s); SIGTERM after ~1 s.
+t_sigterm_lets_inflight_finish() {
+    start_daemon --max-upload-bytes 8192 || return 1
+    curl -s -o "$T/inflight.body" -w '%{http_code}' --max-time 30 --limit-rate 1000 \
+        -H 'Content-Type: text/csv' --data-binary @"$T/upload.csv" \
+        "http://127.0.0.1:$PORT/v1/inverse-dynamics" >"$T/inflight.code" &
+    CURL=$!
+    sleep 1
+    kill -TERM "$PID"
+    wait "$CURL"
+    code=$(cat "$T/inflight.code")
+    # answered in full (422: the test body is not a trial), not cut off (000)
+    [ "$code" = 422 ] || { echo "in-flight request got '$code'"; return 1; }
+    grep -q '"code":"missing_column"' "$T/inflight.body" || return 1
+    stop_daemon
+}
+
 check body_budget_503_then_released t_budget
+check sigterm_lets_inflight_request_finish t_sigterm_lets_inflight_finish
 check body_on_a_route_without_one_400 t_no_body_route
 finish
