@@ -344,16 +344,44 @@ static gp_status check_len(const void *buf, size_t len, void *out,
     return GP_OK;
 }
 
-gp_status gp_lab_mot_parse(const void *buf, size_t len, gp_lab_table **out,
-                           gp_lab_error *err)
+/* The start both table parsers share: the input checked, an empty table. */
+static gp_status table_begin(const void *buf, size_t len, gp_lab_table **out,
+                             gp_lab_error *err, gp_lab_table **t)
 {
     gp_status st = check_len(buf, len, out, err);
     if (st != GP_OK)
         return st;
-    gp_lab_table *t = calloc(1, sizeof *t);
-    if (t == NULL)
+    if ((*t = calloc(1, sizeof **t)) == NULL)
         return oom(err);
-    t->in_degrees = -1;
+    (*t)->in_degrees = -1;
+    return GP_OK;
+}
+
+/* A header "key=value" line into the table; 1 if it was one, 0 if not
+ * (-1 with *st set on failure: too many keys, or out of memory). */
+static int header_key(gp_lab_table *t, size_t *cap, const char *q, size_t qn, long lineno,
+                      gp_lab_error *err, gp_status *st)
+{
+    int r = key_line(t, cap, q, qn);
+    if (r == -2) {
+        *st = gp_lab__fail(err, GP_ESIZE, lineno, -1, -1, NULL, NULL,
+                           "more than 4096 header keys");
+        return -1;
+    }
+    if (r < 0) {
+        *st = oom(err);
+        return -1;
+    }
+    return r;
+}
+
+gp_status gp_lab_mot_parse(const void *buf, size_t len, gp_lab_table **out,
+                           gp_lab_error *err)
+{
+    gp_lab_table *t = NULL;
+    gp_status st = table_begin(buf, len, out, err, &t);
+    if (st != GP_OK)
+        return st;
     lines L = {buf, len, 0, 0};
     const char *p;
     size_t n, cap = 0;
@@ -375,16 +403,9 @@ gp_status gp_lab_mot_parse(const void *buf, size_t len, gp_lab_table **out,
             }
             continue;
         }
-        int r = key_line(t, &cap, q, qn);
-        if (r == -2) {
-            st = gp_lab__fail(err, GP_ESIZE, L.lineno, -1, -1, NULL, NULL,
-                              "more than 4096 header keys");
+        int r = header_key(t, &cap, q, qn, L.lineno, err, &st);
+        if (r < 0)
             goto fail;
-        }
-        if (r < 0) {
-            st = oom(err);
-            goto fail;
-        }
         if (r == 1) {
             const char *k = t->keys[t->n_keys - 1];
             if (strcmp(k, "nRows") == 0)
@@ -447,13 +468,10 @@ fail:
 gp_status gp_lab_csv_parse(const void *buf, size_t len, gp_lab_table **out,
                            gp_lab_error *err)
 {
-    gp_status st = check_len(buf, len, out, err);
+    gp_lab_table *t = NULL;
+    gp_status st = table_begin(buf, len, out, err, &t);
     if (st != GP_OK)
         return st;
-    gp_lab_table *t = calloc(1, sizeof *t);
-    if (t == NULL)
-        return oom(err);
-    t->in_degrees = -1;
     lines L = {buf, len, 0, 0};
     const char *p = NULL;
     size_t n = 0, cap = 0;
@@ -468,16 +486,8 @@ gp_status gp_lab_csv_parse(const void *buf, size_t len, gp_lab_table **out,
             const char *q = p + 1;
             size_t qn = n - 1;
             trim(&q, &qn);
-            int r = key_line(t, &cap, q, qn);
-            if (r == -2) {
-                st = gp_lab__fail(err, GP_ESIZE, L.lineno, -1, -1, NULL, NULL,
-                                  "more than 4096 header keys");
+            if (header_key(t, &cap, q, qn, L.lineno, err, &st) < 0)
                 goto fail;
-            }
-            if (r < 0) {
-                st = oom(err);
-                goto fail;
-            }
             continue;
         }
         have = 1;
