@@ -18,30 +18,13 @@
 #include <sqlite3.h>
 
 #include "gp_records.h"
+#include "fixture.h"
 
-typedef struct fixture {
-    char dir[64];
-    char path[128];
-} fixture;
-
-static int setup(void **state)
-{
-    fixture *f = calloc(1, sizeof *f);
-    assert_non_null(f);
-    snprintf(f->dir, sizeof f->dir, "/tmp/gp_rec_test.XXXXXX");
-    assert_non_null(mkdtemp(f->dir));
-    snprintf(f->path, sizeof f->path, "%s/records.sqlite", f->dir);
-    *state = f;
-    return 0;
-}
+static int setup(void **state) { return fixture_setup(state, "gp_rec_test", "records.sqlite"); }
 
 static int teardown(void **state)
 {
-    fixture *f = *state;
-    char cmd[256];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", f->dir);
-    assert_int_equal(system(cmd), 0);
-    free(f);
+    assert_int_equal(fixture_remove(state), 0);
     return 0;
 }
 

@@ -24,33 +24,11 @@
 #include <sqlite3.h>
 
 #include "gp_db.h"
+#include "fixture.h"
 
-typedef struct fixture {
-    char dir[64];
-    char path[128];
-} fixture;
+static int setup(void **state) { return fixture_setup(state, "gp_wb_test", "cache.sqlite"); }
 
-static int setup(void **state)
-{
-    fixture *f = calloc(1, sizeof *f);
-    assert_non_null(f);
-    snprintf(f->dir, sizeof f->dir, "/tmp/gp_wb_test.XXXXXX");
-    assert_non_null(mkdtemp(f->dir));
-    snprintf(f->path, sizeof f->path, "%s/cache.sqlite", f->dir);
-    *state = f;
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    fixture *f = *state;
-    char cmd[256];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", f->dir);
-    if (system(cmd) != 0)
-        return -1;
-    free(f);
-    return 0;
-}
+static int teardown(void **state) { return fixture_remove(state) != 0 ? -1 : 0; }
 
 typedef struct errors {
     atomic_uint calls, rows;
