@@ -47,6 +47,11 @@ $(BUILD)/%.o: %.c
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
+# The Ren model's inner loops are fixed-length dual-number loops (21
+# directions) that GCC vectorises only at -O3: 15-20 % per evaluation
+# (make bench). Appended, so it overrides OPT for this one file.
+$(BUILD)/core/ren/ren.o: ALL_CFLAGS += -O3
+
 $(CORE_LIB): $(CORE_OBJ)
 	@mkdir -p $(dir $@)
 	$(AR) rcs $@ $^

@@ -288,14 +288,22 @@ static void basis_at(const gp_ren_model *m, double t, double *v, double *d1, dou
     const double w = 2.0 * GP_PI / m->in.period_s;
     v[0] = 1.0;
     d1[0] = d2[0] = 0.0;
+    /* cos(k w t), sin(k w t) by the angle-addition recurrence from k = 1:
+     * one sincos per call instead of ten (the harmonics stay accurate to a
+     * few ulps for k <= 5) */
+    const double c1 = cos(w * t), s1 = sin(w * t);
+    double c = c1, s = s1;
     for (int k = 1; k <= GP_REN_ORDER; k++) {
-        const double kw = k * w, c = cos(kw * t), s = sin(kw * t);
+        const double kw = k * w;
         v[2 * k - 1] = c;
         v[2 * k] = s;
         d1[2 * k - 1] = -kw * s;
         d1[2 * k] = kw * c;
         d2[2 * k - 1] = -kw * kw * c;
         d2[2 * k] = -kw * kw * s;
+        const double cn = c * c1 - s * s1;
+        s = s * c1 + c * s1;
+        c = cn;
     }
 }
 
@@ -348,6 +356,7 @@ static void chain(double *row, const rd *q, double w, const ren_basis *b)
 
 typedef struct rpose {
     rd th, om, al, s, c;
+    int dir; /* th, om, al are the dual directions dir, dir + 1, dir + 2 */
 } rpose;
 
 typedef struct rpt {
@@ -355,34 +364,51 @@ typedef struct rpt {
 } rpt;
 
 /* The point a along the segment axis e = (s, -c) and b along e' = (c, s)
- * from the proximal point p0 (gp_point_on_pose, extended off the axis). */
+ * from the proximal point p0 (gp_point_on_pose, extended off the axis).
+ * The offset depends only on this segment's angle, velocity and
+ * acceleration, so it touches three dual directions: with
+ * g = a e' - b e and h = a e + b e',
+ *   p = p0 + h,            dp/dth = g
+ *   v = v0 + g w,          dv/dth = -h w,           dv/dw = g
+ *   a = a0 + g al - h w^2, da/dth = -h al - g w^2,  da/dw = -2 h w,  da/dal = g
+ * (written out rather than with full dual products: this is the inner loop). */
 static rpt rpt_on(const rpt *p0, const rpose *q, double a, double b)
 {
-    rpt r;
-    const rd w2 = rd_mul(q->om, q->om);
-    /* e = (s, -c), e' = (c, s) */
-    rd ex = q->s, ey = rd_scale(q->c, -1.0), fx = q->c, fy = q->s;
-    r.p.x = rd_axpy(rd_axpy(p0->p.x, a, ex), b, fx);
-    r.p.y = rd_axpy(rd_axpy(p0->p.y, a, ey), b, fy);
-    /* v = v0 + (a e' - b e) w */
-    const rd gx = rd_sub(rd_scale(fx, a), rd_scale(ex, b));
-    const rd gy = rd_sub(rd_scale(fy, a), rd_scale(ey, b));
-    r.v.x = rd_add(p0->v.x, rd_mul(gx, q->om));
-    r.v.y = rd_add(p0->v.y, rd_mul(gy, q->om));
-    /* a = a0 + (a e' - b e) alpha - (a e + b e') w^2 */
-    const rd hx = rd_add(rd_scale(ex, a), rd_scale(fx, b));
-    const rd hy = rd_add(rd_scale(ey, a), rd_scale(fy, b));
-    r.a.x = rd_sub(rd_add(p0->a.x, rd_mul(gx, q->al)), rd_mul(hx, w2));
-    r.a.y = rd_sub(rd_add(p0->a.y, rd_mul(gy, q->al)), rd_mul(hy, w2));
+    rpt r = *p0;
+    const double s = q->s.v, c = q->c.v, w = q->om.v, al = q->al.v, w2 = w * w;
+    const double gx = a * c - b * s, gy = a * s + b * c;
+    const double hx = a * s + b * c, hy = -a * c + b * s;
+    const int k = q->dir;
+    r.p.x.v += hx;
+    r.p.y.v += hy;
+    r.p.x.d[k] += gx;
+    r.p.y.d[k] += gy;
+    r.v.x.v += gx * w;
+    r.v.y.v += gy * w;
+    r.v.x.d[k] -= hx * w;
+    r.v.y.d[k] -= hy * w;
+    r.v.x.d[k + 1] += gx;
+    r.v.y.d[k + 1] += gy;
+    r.a.x.v += gx * al - hx * w2;
+    r.a.y.v += gy * al - hy * w2;
+    r.a.x.d[k] += -hx * al - gx * w2;
+    r.a.y.d[k] += -hy * al - gy * w2;
+    r.a.x.d[k + 1] -= 2.0 * hx * w;
+    r.a.y.d[k + 1] -= 2.0 * hy * w;
+    r.a.x.d[k + 2] += gx;
+    r.a.y.d[k + 2] += gy;
     return r;
 }
 
 static rd2 pos_on(rd2 p0, const rpose *q, double a, double b)
 {
-    rd2 r;
-    r.x = rd_axpy(rd_axpy(p0.x, a, q->s), b, q->c);
-    r.y = rd_axpy(rd_axpy(p0.y, -a, q->c), b, q->s);
-    return r;
+    const double s = q->s.v, c = q->c.v;
+    const int k = q->dir;
+    p0.x.v += a * s + b * c;
+    p0.y.v += -a * c + b * s;
+    p0.x.d[k] += a * c - b * s;
+    p0.y.d[k] += a * s + b * c;
+    return p0;
 }
 
 static int arc_of(const gp_ren_model *m, double psi)
@@ -465,6 +491,7 @@ static void sample(const gp_ren_model *m, const double *x, const ren_phase *ph,
         q->al = rd_var(al, 3 * j + 2);
         q->s = rd_sin(q->th);
         q->c = rd_cos(q->th);
+        q->dir = 3 * j;
     }
     const int B = ph->base, O = 1 - ph->base;
     const int thigh[2] = {S_THIGH_R, S_THIGH_L}, shank[2] = {S_SHANK_R, S_SHANK_L},
@@ -591,38 +618,61 @@ static void put(ren_sink *k, gp_ren_cgroup g, const rd *q, double scale)
         chain(k->jac + i * GP_REN_NX, q, scale, k->b);
 }
 
-/* KS aggregate of s * (theta_j(t_i) - bound) over the cycle, into c[at]. */
-static void segment_ks(const gp_ren_model *m, const double *x, int j, double bound,
-                       double sgn, double *c, double *jac)
+/* The segment-range constraints: for each dof j and bound, the KS aggregate
+ * of s * (theta_j(t_i) - bound) over the cycle (a smooth maximum), into
+ * c[at + 2 j] (upper bound hi[j]) and c[at + 2 j + 1] (lower bound lo[j]).
+ * One pass over the samples for the angles, one for the weights. */
+static void segment_ranges(const gp_ren_model *m, const double *x, const double *lo,
+                           const double *hi, double *c, double *jac)
 {
     const size_t n = m->opt.samples;
     const double rho = m->opt.ks_rho, T = m->in.period_s;
-    const double *cf = x + j * GP_REN_NCOEF;
-    double gmax = -INFINITY;
-    for (size_t i = 0; i < n; i++) {
-        const gp_angle a = gp_ren_angle(m, x, (gp_ren_dof)j, T * (double)i / (double)n);
-        const double gv = sgn * (a.theta_rad - bound);
-        if (gv > gmax)
-            gmax = gv;
-    }
-    double sum = 0;
-    double gr[GP_REN_NCOEF] = {0};
+    double th[4][GP_REN_MAX_SAMPLES];
+    double gmax[8];
+    for (int q = 0; q < 8; q++)
+        gmax[q] = -INFINITY;
     for (size_t i = 0; i < n; i++) {
         double v[GP_REN_NCOEF], d1[GP_REN_NCOEF], d2[GP_REN_NCOEF];
         basis_at(m, T * (double)i / (double)n, v, d1, d2);
-        double th = 0;
-        for (int k = 0; k < GP_REN_NCOEF; k++)
-            th += cf[k] * v[k];
-        const double w = exp(rho * (sgn * (th - bound) - gmax));
-        sum += w;
-        for (int k = 0; k < GP_REN_NCOEF; k++)
-            gr[k] += w * sgn * v[k];
+        for (int j = 0; j < 4; j++) {
+            const double *cf = x + j * GP_REN_NCOEF;
+            double t = 0;
+            for (int k = 0; k < GP_REN_NCOEF; k++)
+                t += cf[k] * v[k];
+            th[j][i] = t;
+            if (t - hi[j] > gmax[2 * j])
+                gmax[2 * j] = t - hi[j];
+            if (lo[j] - t > gmax[2 * j + 1])
+                gmax[2 * j + 1] = lo[j] - t;
+        }
     }
-    if (c)
-        *c = gmax + log(sum) / rho;
-    if (jac)
-        for (int k = 0; k < GP_REN_NCOEF; k++)
-            jac[j * GP_REN_NCOEF + k] = gr[k] / sum;
+    double sum[8] = {0};
+    double gr[8][GP_REN_NCOEF];
+    memset(gr, 0, sizeof gr);
+    for (size_t i = 0; i < n; i++) {
+        double v[GP_REN_NCOEF], d1[GP_REN_NCOEF], d2[GP_REN_NCOEF];
+        if (jac)
+            basis_at(m, T * (double)i / (double)n, v, d1, d2);
+        for (int j = 0; j < 4; j++)
+            for (int side = 0; side < 2; side++) {
+                const int q = 2 * j + side;
+                const double sgn = side ? -1.0 : 1.0;
+                const double g = side ? lo[j] - th[j][i] : th[j][i] - hi[j];
+                const double w = exp(rho * (g - gmax[q]));
+                sum[q] += w;
+                if (jac)
+                    for (int k = 0; k < GP_REN_NCOEF; k++)
+                        gr[q][k] += w * sgn * v[k];
+            }
+    }
+    for (int q = 0; q < 8; q++) {
+        const int j = q / 2;
+        if (c)
+            c[q] = gmax[q] + log(sum[q]) / rho;
+        if (jac)
+            for (int k = 0; k < GP_REN_NCOEF; k++)
+                jac[(size_t)q * GP_REN_NX + (size_t)j * GP_REN_NCOEF + (size_t)k] = gr[q][k] / sum[q];
+    }
 }
 
 static int finite_x(const double *x)
@@ -652,11 +702,9 @@ gp_status gp_ren_evaluate(const gp_ren_model *m, const double *x, double *energy
      * foot sole line [0, pi] (seed constraint 1 in this frame) */
     const double lo[4] = {0.5 * GP_PI, -0.5 * GP_PI, -0.5 * GP_PI, 0.0};
     const double hi[4] = {1.5 * GP_PI, 0.5 * GP_PI, 0.5 * GP_PI, GP_PI};
-    for (int j = 0; j < 4; j++) {
-        const size_t i0 = m->group_start[GP_REN_C_SEGMENT] + 2 * (size_t)j;
-        segment_ks(m, x, j, hi[j], 1.0, c ? c + i0 : NULL, jac ? jac + i0 * GP_REN_NX : NULL);
-        segment_ks(m, x, j, lo[j], -1.0, c ? c + i0 + 1 : NULL,
-                   jac ? jac + (i0 + 1) * GP_REN_NX : NULL);
+    {
+        const size_t i0 = m->group_start[GP_REN_C_SEGMENT];
+        segment_ranges(m, x, lo, hi, c ? c + i0 : NULL, jac ? jac + i0 * GP_REN_NX : NULL);
     }
 
     ren_sink sink;
