@@ -97,6 +97,7 @@ typedef struct gp_ren_options {
     double rfx_hc, rfx_to;     /**< horizontal-force transfer ratio at heel strike / toe off */
     int cop_within_foot;       /**< add the GP_REN_C_COP constraints (0) */
     int monotonic_roll;        /**< add the GP_REN_C_ROLL constraints (0) */
+    int ds_blend;              /**< double support: hip blended from both feet's chains (see docs/ren.md) */
 } gp_ren_options;
 
 /** Defaults: de Leva male, "sagittal" column (as Ren et al.), Hansen arc,

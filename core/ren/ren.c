@@ -503,6 +503,35 @@ static void sample(const gp_ren_model *m, const double *x, const ren_phase *ph,
     o->ankle[B] = rolling_dual(m, &o->q[foot[B]], Xb);
     o->knee[B] = rpt_on(&o->ankle[B], &o->q[shank[B]], -ls, 0.0);
     o->hip = rpt_on(&o->knee[B], &o->q[thigh[B]], -lt, 0.0);
+    if (ph->ds && m->opt.ds_blend) {
+        /* the hip as seen from the trailing foot's own rolling contact */
+        const rpt aT = rolling_dual(m, &o->q[foot[O]], Xb - 0.5 * m->stride_m);
+        const rpt kT = rpt_on(&aT, &o->q[shank[O]], -ls, 0.0);
+        const rpt hT = rpt_on(&kT, &o->q[thigh[O]], -lt, 0.0);
+        o->closure_x = rd_sub(o->hip.p.x, hT.p.x);
+        o->closure_y = rd_sub(o->hip.p.y, hT.p.y);
+        /* weight of the leading chain: quintic smoothstep in r, so the hip's
+         * position, velocity and acceleration are continuous where the
+         * support passes from one foot to the other */
+        const double r = ph->r, dT = m->ds * m->in.period_s;
+        const double w = r * r * r * (10.0 + r * (-15.0 + 6.0 * r));
+        const double w1 = 30.0 * r * r * (1.0 - r) * (1.0 - r) / dT;
+        const double w2 = 60.0 * r * (1.0 - r) * (1.0 - 2.0 * r) / (dT * dT);
+        const rpt hL = o->hip;
+        rpt h;
+        h.p.x = rd_add(hT.p.x, rd_scale(o->closure_x, w));
+        h.p.y = rd_add(hT.p.y, rd_scale(o->closure_y, w));
+        const rd dvx = rd_sub(hL.v.x, hT.v.x), dvy = rd_sub(hL.v.y, hT.v.y);
+        h.v.x = rd_add(rd_add(hT.v.x, rd_scale(dvx, w)), rd_scale(o->closure_x, w1));
+        h.v.y = rd_add(rd_add(hT.v.y, rd_scale(dvy, w)), rd_scale(o->closure_y, w1));
+        h.a.x = rd_add(rd_add(rd_add(hT.a.x, rd_scale(rd_sub(hL.a.x, hT.a.x), w)),
+                              rd_scale(dvx, 2.0 * w1)), rd_scale(o->closure_x, w2));
+        h.a.y = rd_add(rd_add(rd_add(hT.a.y, rd_scale(rd_sub(hL.a.y, hT.a.y), w)),
+                              rd_scale(dvy, 2.0 * w1)), rd_scale(o->closure_y, w2));
+        o->hip = h;
+        o->knee[B] = rpt_on(&o->hip, &o->q[thigh[B]], lt, 0.0);
+        o->ankle[B] = rpt_on(&o->knee[B], &o->q[shank[B]], ls, 0.0);
+    }
     o->knee[O] = rpt_on(&o->hip, &o->q[thigh[O]], lt, 0.0);
     o->ankle[O] = rpt_on(&o->knee[O], &o->q[shank[O]], ls, 0.0);
 
@@ -543,8 +572,28 @@ static void sample(const gp_ren_model *m, const double *x, const ren_phase *ph,
         o->F[O].y = rd_scale(o->Ftot.y, 1.0 - ph->r);
         const rd2 rO = rd2_sub(o->ankle[O].p, o->ankle[B].p);
         const rd rem = rd_sub(MA, rd2_cross(rO, o->F[O]));
-        o->Mg[B] = rd_scale(rem, ph->r);
-        o->Mg[O] = rd_scale(rem, 1.0 - ph->r);
+        if (m->opt.ds_blend) {
+            /* each foot's force first placed at its own rolling contact
+             * point; what the whole body needs beyond that is shared in
+             * proportion to the vertical load, so both centres of pressure
+             * move by the same distance from their contact points */
+            const rd psiB = rd_addc(o->q[foot[B]].th, -0.5 * GP_PI);
+            const rd psiO = rd_addc(o->q[foot[O]].th, -0.5 * GP_PI);
+            const int kB = arc_of(m, psiB.v), kO = arc_of(m, psiO.v);
+            const rd cB = rd_addc(rd_scale(psiB, -m->arc_r[kB]), Xb + m->arc_s[kB]);
+            const rd cO = rd_addc(rd_scale(psiO, -m->arc_r[kO]), Xb - 0.5 * m->stride_m + m->arc_s[kO]);
+            /* moment about own ankle of the force at (c, 0): (c - ax) Fy + ay Fx */
+            const rd mB = rd_add(rd_mul(rd_sub(cB, o->ankle[B].p.x), o->F[B].y),
+                                 rd_mul(o->ankle[B].p.y, o->F[B].x));
+            const rd mO = rd_add(rd_mul(rd_sub(cO, o->ankle[O].p.x), o->F[O].y),
+                                 rd_mul(o->ankle[O].p.y, o->F[O].x));
+            const rd R = rd_sub(rd_sub(rem, mB), mO);
+            o->Mg[B] = rd_add(mB, rd_scale(R, ph->r));
+            o->Mg[O] = rd_add(mO, rd_scale(R, 1.0 - ph->r));
+        } else {
+            o->Mg[B] = rd_scale(rem, ph->r);
+            o->Mg[O] = rd_scale(rem, 1.0 - ph->r);
+        }
     } else {
         o->F[B] = o->Ftot;
         o->Mg[B] = MA;
@@ -580,7 +629,9 @@ static void sample(const gp_ren_model *m, const double *x, const ren_phase *ph,
     }
 
     /* trailing foot against its rolling contact */
-    if (ph->ds) {
+    if (ph->ds && m->opt.ds_blend) {
+        /* closure set above: leading-chain hip minus trailing-chain hip */
+    } else if (ph->ds) {
         const rpt roll = rolling_dual(m, &o->q[foot[O]], Xb - 0.5 * m->stride_m);
         o->closure_x = rd_sub(o->ankle[O].p.x, roll.p.x);
         o->closure_y = rd_sub(o->ankle[O].p.y, roll.p.y);

@@ -162,11 +162,9 @@ static void test_model_geometry(void **state)
 
 /* ---- gradients ------------------------------------------------------------ */
 
-static void test_gradients_match_finite_differences(void **state)
+static void check_gradients(const gp_ren_model *mp)
 {
-    (void)state;
-    gp_ren_model m;
-    model(&m);
+    const gp_ren_model m = *mp;
     double x[GP_REN_NX], g[GP_REN_NX], e;
     candidate(&m, x);
     const size_t nc = m.n_con;
@@ -208,6 +206,93 @@ static void test_gradients_match_finite_differences(void **state)
     free(jac);
     free(cp);
     free(cm);
+}
+
+static void test_gradients_match_finite_differences(void **state)
+{
+    (void)state;
+    gp_ren_model m;
+    model(&m);
+    check_gradients(&m);
+}
+
+static void blend_model(gp_ren_model *m, size_t samples)
+{
+    gp_ren_options o;
+    gp_ren_options_default(&o);
+    o.ds_blend = 1;
+    o.samples = samples;
+    gp_field_error fe;
+    assert_int_equal(gp_ren_model_init(m, &paper, &o, &fe), GP_OK);
+}
+
+static void test_blend_gradients_match_finite_differences(void **state)
+{
+    (void)state;
+    gp_ren_model m;
+    blend_model(&m, 200);
+    check_gradients(&m);
+}
+
+/* Largest |second difference| / dt^2 of the hip path [m/s^2] over samples
+ * whose cycle fraction lies within `near` of a support hand-over (0, d, 0.5,
+ * 0.5 + d), and over all the others. */
+static void hip_roughness(const gp_ren_model *m, const double *x, double near, double *at_handover,
+                          double *elsewhere)
+{
+    const size_t n = m->opt.samples;
+    gp_ren_sample *s = calloc(n, sizeof *s);
+    assert_non_null(s);
+    assert_int_equal(gp_ren_trajectory(m, x, s, n, NULL), GP_OK);
+    const double dt = m->in.period_s / (double)n;
+    const double edges[4] = {0.0, m->ds, 0.5, 0.5 + m->ds};
+    *at_handover = *elsewhere = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        const gp_vec2 a = s[(i + n - 1) % n].hip_m, b = s[i].hip_m, c = s[(i + 1) % n].hip_m;
+        /* the hip's x advances by a stride per cycle: unwrap the neighbours */
+        const double ax = a.x - (i == 0 ? m->stride_m : 0.0), cx = c.x + (i == n - 1 ? m->stride_m : 0.0);
+        const double acc = hypot(ax - 2 * b.x + cx, a.y - 2 * b.y + c.y) / (dt * dt);
+        int close = 0;
+        for (int k = 0; k < 4; k++) {
+            double d = fabs(s[i].cycle - edges[k]);
+            if (d > 0.5)
+                d = 1.0 - d;
+            close |= d <= near;
+        }
+        double *w = close ? at_handover : elsewhere;
+        if (acc > *w)
+            *w = acc;
+    }
+    free(s);
+}
+
+/* With ds_blend the hip's path has no jump or kink where the support passes
+ * from one foot to the other: its discrete acceleration near the
+ * hand-overs stays of the order of that elsewhere. Without it, the chain's
+ * base changes foot at heel strike and the hip jumps by the closure error
+ * (the candidate is not a closed walking motion, so that error is
+ * centimetres). 1000 samples (dt = 1 ms): a 1 mm jump reads as 1000 m/s^2. */
+static void test_blend_hip_path_is_smooth_at_handover(void **state)
+{
+    (void)state;
+    double x[GP_REN_NX], near_b, far_b, near_0, far_0;
+    gp_ren_model mb, m0;
+    blend_model(&mb, 1000);
+    gp_ren_options o;
+    gp_ren_options_default(&o);
+    o.samples = 1000;
+    assert_int_equal(gp_ren_model_init(&m0, &paper, &o, NULL), GP_OK);
+    candidate(&mb, x);
+    hip_roughness(&m0, x, 0.003, &near_0, &far_0);
+    hip_roughness(&mb, x, 0.003, &near_b, &far_b);
+    /* what must not appear is the 1/dt^2 signature of a jump: near the
+     * hand-overs the blended hip stays within 3 x the plain chain's
+     * roughness away from them (observed: about 1 x), while the plain
+     * chain's jump reads > 20 x (observed: about 2700 x) */
+    print_message("hip roughness [m/s^2]: plain %g near / %g elsewhere, blend %g / %g\n", near_0, far_0, near_b, far_b);
+    assert_true(near_0 > 20.0 * far_0);
+    assert_true(near_b < 3.0 * far_0);
+    assert_true(far_b > 0.0);
 }
 
 /* ---- inverse dynamics vs gp_newton_euler ----------------------------------- */
@@ -405,6 +490,8 @@ int main(void)
         cmocka_unit_test(test_validation),
         cmocka_unit_test(test_model_geometry),
         cmocka_unit_test(test_gradients_match_finite_differences),
+        cmocka_unit_test(test_blend_gradients_match_finite_differences),
+        cmocka_unit_test(test_blend_hip_path_is_smooth_at_handover),
         cmocka_unit_test(test_inverse_dynamics_matches_newton_euler),
         cmocka_unit_test(test_standing_still),
         cmocka_unit_test(test_hyperextended_knee_and_low_foot_violate),
