@@ -32,6 +32,9 @@ typedef struct condition {
     double ds_s;          /* double stance from the GRF */
     size_t ds_points;     /* points (of 100) with both feet loaded */
     double hip[NPTS], knee[NPTS], ankle[NPTS], vgrf[NPTS], apgrf[NPTS];
+    /* [side][joint] angle (deg) and internal moment (N m/kg, hip extensor,
+     * knee extensor, ankle plantarflexor positive), each side in its own cycle */
+    double ang[2][3][NPTS], mom[2][3][NPTS];
 } condition;
 
 static double deg(double r) { return gp_rad_to_deg(r); }
@@ -102,6 +105,22 @@ static int load_condition(const char *dir, const vd_json *c, condition *out, cha
         vd_table_numeric(&t, "right_grf_vertical_N_per_kg", rv, err, VD_ERR_LEN) ||
         vd_table_numeric(&t, "left_grf_vertical_N_per_kg", lv, err, VD_ERR_LEN))
         goto done;
+    static const char *const side[2] = {"right", "left"};
+    static const char *const ang_col[3] = {"hip_flexion_deg", "knee_flexion_deg",
+                                           "ankle_dorsiflexion_deg"};
+    static const char *const mom_col[3] = {"hip_extensor_moment_Nm_per_kg",
+                                           "knee_extensor_moment_Nm_per_kg",
+                                           "ankle_plantarflexor_moment_Nm_per_kg"};
+    for (int k = 0; k < 2; k++)
+        for (int j = 0; j < 3; j++) {
+            char col[96];
+            snprintf(col, sizeof col, "%s_%s", side[k], ang_col[j]);
+            if (vd_table_numeric(&t, col, out->ang[k][j], err, VD_ERR_LEN))
+                goto done;
+            snprintf(col, sizeof col, "%s_%s", side[k], mom_col[j]);
+            if (vd_table_numeric(&t, col, out->mom[k][j], err, VD_ERR_LEN))
+                goto done;
+        }
     /* both feet loaded: the left series is in the left's own cycle, so the
      * left foot at right-cycle point i is its point i + 50 (symmetry) */
     size_t both = 0;
@@ -148,6 +167,131 @@ static void families_md(FILE *f, const gp_solve_result *r)
                 s->max_violation, s->nlopt_code, s->evaluations, fam);
     }
     fprintf(f, "\n");
+}
+
+/* ---- measured walking evaluated in the model ----------------------------- */
+
+/* Total absolute joint work of the lab's own inverse dynamics over one cycle
+ * [J]: sum over both sides and the three joints of |M dtheta| (trapezoidal
+ * moment over each of the 100 intervals), times body mass. The moment and
+ * flexion sign conventions pair up so that the product is the joint power
+ * up to a sign per joint, which |.| removes. */
+static double lab_work_J(const condition *c)
+{
+    double w = 0;
+    for (int k = 0; k < 2; k++)
+        for (int j = 0; j < 3; j++)
+            for (int i = 0; i < NPTS - 1; i++) {
+                const double dth = gp_deg_to_rad(c->ang[k][j][i + 1] - c->ang[k][j][i]);
+                w += fabs(0.5 * (c->mom[k][j][i] + c->mom[k][j][i + 1]) * dth);
+            }
+    return w * c->mass;
+}
+
+/* The measured right-side cycle as model unknowns: trunk upright (the data
+ * have no trunk angle), thigh = hip flexion - offset (the pelvis is not
+ * modelled), shank = thigh - knee flexion, foot = shank + dorsiflexion +
+ * pi/2; each a 5th-order Fourier series by the discrete Fourier transform of
+ * the 100 samples (the model's own representation). */
+static void measured_x(const condition *c, double offset_rad, double *x)
+{
+    memset(x, 0, sizeof(double) * GP_REN_NX);
+    for (int i = 0; i < 100; i++) {
+        const double thigh = gp_deg_to_rad(c->hip[i]) - offset_rad;
+        const double shank = thigh - gp_deg_to_rad(c->knee[i]);
+        const double th[4] = {GP_PI, thigh, shank, shank + gp_deg_to_rad(c->ankle[i]) + 0.5 * GP_PI};
+        const double ph = 2.0 * GP_PI * i / 100.0;
+        for (int j = 0; j < 4; j++) {
+            double *cf = x + j * GP_REN_NCOEF;
+            cf[0] += th[j] / 100.0;
+            for (int k = 1; k <= GP_REN_ORDER; k++) {
+                cf[2 * k - 1] += 2.0 * th[j] * cos(k * ph) / 100.0;
+                cf[2 * k] += 2.0 * th[j] * sin(k * ph) / 100.0;
+            }
+        }
+    }
+}
+
+typedef struct in_model {
+    double offset_deg, closure_m, energy_J, ds_J, worst[GP_REN_C_GROUPS];
+} in_model;
+
+static int evaluate_measured(const gp_ren_input *in, int female, int blend, const condition *c,
+                             in_model *out)
+{
+    gp_ren_options ro;
+    gp_ren_options_default(&ro);
+    ro.sex = female ? GP_DELEVA_FEMALE : GP_DELEVA_MALE;
+    ro.ds_blend = blend;
+    gp_ren_model m;
+    if (gp_ren_model_init(&m, in, &ro, NULL) != GP_OK)
+        return -1;
+    /* the pelvic offset is a kinematic fit: the one (0.5 deg grid, +/-20
+     * deg) that best closes the two legs' loop in double support; the
+     * energy plays no part in choosing it */
+    double x[GP_REN_NX];
+    gp_ren_summary sm;
+    memset(out, 0, sizeof *out);
+    out->closure_m = HUGE_VAL;
+    for (int k = -40; k <= 40; k++) {
+        measured_x(c, gp_deg_to_rad(0.5 * k), x);
+        if (gp_ren_trajectory(&m, x, NULL, 0, &sm) == GP_OK && sm.max_closure_m < out->closure_m) {
+            out->closure_m = sm.max_closure_m;
+            out->offset_deg = 0.5 * k;
+        }
+    }
+    measured_x(c, gp_deg_to_rad(out->offset_deg), x);
+    const size_t n = m.opt.samples;
+    gp_ren_sample *s = calloc(n, sizeof *s);
+    double *cv = malloc(sizeof(double) * m.n_con);
+    double e;
+    int rc = -1;
+    if (!s || !cv || gp_ren_trajectory(&m, x, s, n, &sm) != GP_OK ||
+        gp_ren_evaluate(&m, x, &e, NULL, cv, NULL) != GP_OK)
+        goto done;
+    out->energy_J = sm.energy_exact_J;
+    out->ds_J = 0;
+    for (size_t i = 0; i < n; i++) {
+        const double u = s[i].cycle;
+        if (u < m.ds || (u >= 0.5 && u < 0.5 + m.ds))
+            for (int k = 0; k < 2; k++)
+                for (int j = 0; j < 3; j++)
+                    out->ds_J += fabs(s[i].power_W[k][j]) * m.in.period_s / (double)n;
+    }
+    for (int g = 0; g < GP_REN_C_GROUPS; g++) {
+        out->worst[g] = -HUGE_VAL;
+        for (size_t i = m.group_start[g]; i < m.group_start[g + 1]; i++)
+            if (cv[i] > out->worst[g])
+                out->worst[g] = cv[i];
+    }
+    rc = 0;
+done:
+    free(s);
+    free(cv);
+    return rc;
+}
+
+static void measured_md(FILE *f, const condition *c, const gp_ren_input *in)
+{
+    fprintf(f, "Measured walking in the model (the right-side mean cycle as the model's unknowns, "
+               "trunk upright; exact |P| energy; the lab's figure is its own inverse dynamics, "
+               "sum of |M dtheta| over both sides): lab %.1f J.\n\n", lab_work_J(c));
+    fprintf(f, "| double support | pelvic offset [deg] | closure error [cm] | energy [J] | of which in "
+               "double support [J] | worst swing clearance [cm] | worst friction [BW^2] | worst "
+               "vertical GRF [BW] |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n");
+    for (int blend = 0; blend < 2; blend++) {
+        in_model r;
+        if (evaluate_measured(in, c->female, blend, c, &r) != 0) {
+            fprintf(f, "| %s | - | - | - | - | - | - | - |\n", blend ? "blended" : "plain chain");
+            continue;
+        }
+        fprintf(f, "| %s | %.1f | %.1f | %.1f | %.1f | %.2f | %.2f | %.2f |\n",
+                blend ? "blended (`ds_blend`)" : "plain chain (default)", r.offset_deg,
+                100 * r.closure_m, r.energy_J, r.ds_J, r.worst[GP_REN_C_CLEARANCE],
+                r.worst[GP_REN_C_FRICTION], r.worst[GP_REN_C_VERTICAL]);
+    }
+    fprintf(f, "\n(Constraint values are c <= 0 when met, scaled as in gp_ren.h: clearance in cm "
+               "below the required height, friction F_x^2 - mu^2 F_y^2, vertical -F_y.)\n\n");
 }
 
 static void agreement_row(FILE *f, const char *name, const char *unit, const double *pred,
@@ -283,6 +427,7 @@ int main(int argc, char **argv)
                    "both feet loaded), %.1f kg, %.3f m, %s.\n\n",
                 cd.speed, cd.period, cd.ds_s, cd.ds_points, cd.mass, cd.height,
                 cd.female ? "female" : "male");
+        measured_md(f, &cd, &in);
         families_md(f, &r);
         if (r.best == SIZE_MAX) {
             fprintf(f, "No feasible solution: no comparison.\n\n");
