@@ -8,7 +8,8 @@
  * optimiser and caches; no globals. A solve can run on a worker thread: it
  * reports progress through a callback and stops early when the callback
  * returns non-zero or when *cancel becomes non-zero (polled at every
- * evaluation, so within a few milliseconds).
+ * evaluation, so within a few milliseconds). gp_solve_ren can itself run
+ * its local starts on several threads (gp_solve_options.threads).
  */
 #ifndef GP_SOLVE_H
 #define GP_SOLVE_H
@@ -31,16 +32,18 @@ double gp_solve_rng_uniform(gp_solve_rng *r);
 
 /** What a progress callback sees. */
 typedef struct gp_solve_progress {
-    size_t start;            /**< current start (0-based) */
+    size_t start;            /**< the start reported on (0-based) */
     size_t starts;           /**< starts requested */
-    size_t starts_done;
-    unsigned evaluations;    /**< in the current start */
+    size_t starts_done;      /**< starts completed */
+    unsigned evaluations;    /**< so far in that start */
     double best_energy_J;    /**< lowest feasible energy so far (INFINITY if none) */
     double fraction;         /**< 0..1 overall */
 } gp_solve_progress;
 
 /** Return non-zero to cancel the solve. Called after each start and every
- *  `progress_every` evaluations. */
+ *  `progress_every` evaluations of a start. With several threads it is
+ *  called from any of them, but never concurrently (under the solve's
+ *  mutex: keep it short), and not again once it has returned non-zero. */
 typedef int (*gp_solve_progress_fn)(void *user, const gp_solve_progress *p);
 
 /** Local optimiser (NLopt). */
@@ -70,6 +73,8 @@ typedef struct gp_solve_options {
     void *progress_user;
     unsigned progress_every;     /**< evaluations between callbacks (25) */
     const volatile int *cancel;  /**< polled; non-zero stops the solve (may be NULL) */
+    unsigned threads;            /**< local starts run on up to this many threads; results do
+                                      not depend on it (1, the default: the calling thread only) */
 } gp_solve_options;
 
 void gp_solve_options_default(gp_solve_options *o);
@@ -123,9 +128,11 @@ gp_status gp_solve_local(const gp_ren_model *m, const double *x0,
 /**
  * Multistart: o->starts runs from upright postures perturbed by the seeded
  * PRNG, clustered into families; result->best is the lowest-energy feasible
- * one. Allocates result->starts (free with gp_solve_result_free, also after
- * failure). GP_OK even when cancelled (result->cancelled set; the starts
- * completed so far are kept).
+ * one. Every start point is drawn before any run, so start i and its result
+ * are the same for any o->threads. Allocates result->starts (free with
+ * gp_solve_result_free, also after failure). GP_OK even when cancelled
+ * (result->cancelled set; the starts completed so far are kept, in index
+ * order, and n_starts counts them).
  */
 gp_status gp_solve_ren(const gp_ren_model *m, const gp_solve_options *o,
                        gp_solve_result *result);

@@ -168,6 +168,7 @@ static void run_job(gp_jobs *q, job *j)
     gp_solve_options so;
     gp_solve_options_default(&so);
     gp_api_ren_options(&j->req, &ro, &so);
+    /* so.threads stays 1: the job workers already run solves side by side on the cores */
     progress_ctx pc = {q, j};
     so.progress = progress_cb;
     so.progress_user = &pc;

@@ -2,7 +2,7 @@
 SERVER_SRC := $(sort $(wildcard server/*.c))
 SERVER_OBJ := $(SERVER_SRC:%.c=$(BUILD)/%.o)
 SERVER_BIN := $(BUILD)/bin/gaitpredictd
-LDLIBS_SERVER := -lmicrohttpd -lsodium $(LDLIBS_DB) $(LDLIBS_API) -lnlopt
+LDLIBS_SERVER := -lmicrohttpd -lsodium $(LDLIBS_DB) $(LDLIBS_API) $(LDLIBS_SOLVE)
 
 $(SERVER_OBJ): ALL_CFLAGS += -Iserver
 

@@ -3,7 +3,8 @@
 SOLVE_SRC := $(sort $(wildcard api/solve/*.c))
 SOLVE_OBJ := $(SOLVE_SRC:%.c=$(BUILD)/%.o)
 SOLVE_LIB := $(BUILD)/lib/libgpsolve.a
-LDLIBS_SOLVE := -lnlopt $(LDLIBS_CORE)
+# -pthread: gp_solve_ren runs its starts on threads (gp_solve_options.threads)
+LDLIBS_SOLVE := -lnlopt $(LDLIBS_CORE) -pthread
 
 $(SOLVE_LIB): $(SOLVE_OBJ)
 	@mkdir -p $(dir $@)
@@ -17,7 +18,7 @@ SOLVE_TEST_BIN := $(SOLVE_TEST_SRC:tests/solve/%.c=$(BUILD)/tests/solve/%)
 
 $(BUILD)/tests/solve/test_%: $(BUILD)/tests/solve/test_%.o $(SOLVE_LIB) $(CORE_LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $^ -o $@ -lcmocka -pthread $(LDLIBS_SOLVE)
+	$(CC) $(LDFLAGS) $^ -o $@ -lcmocka $(LDLIBS_SOLVE)
 
 .PHONY: solve-test validate-ren
 solve-test: $(SOLVE_TEST_BIN)

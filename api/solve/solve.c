@@ -4,6 +4,8 @@
  */
 #include <math.h>
 #include <nlopt.h>
+#include <pthread.h>
+#include <stdatomic.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -44,6 +46,7 @@ void gp_solve_options_default(gp_solve_options *o)
     o->family_energy_rel = 0.03;
     o->family_shape_rad = 0.05;
     o->progress_every = 25;
+    o->threads = 1;
 }
 
 static double now_s(void)
@@ -54,6 +57,22 @@ static double now_s(void)
 }
 
 #define E_SCALE_J 100.0
+
+/* A multistart shared by the threads that run its starts. Start i writes
+ * only starts[i] (and done[i]); the rest is under mu, which also serialises
+ * the user's progress callback. stop is polled at every evaluation. */
+typedef struct multistart {
+    const gp_ren_model *m;
+    const gp_solve_options *o;
+    gp_solve_start *starts;
+    unsigned char *done;    /* start i completed (not cancelled) */
+    pthread_mutex_t mu;
+    size_t next;            /* the next start index to take */
+    gp_solve_progress prog; /* best_energy_J, starts_done, fraction */
+    int cancelled;
+    gp_status status;       /* first failure of a local run */
+    atomic_int stop;        /* cancelled, or a local run failed: every thread stops */
+} multistart;
 
 /* One evaluation cached: NLopt asks for the objective and the constraints
  * separately at the same x. */
@@ -66,8 +85,9 @@ typedef struct eval_cache {
     double *c, *jac;
     unsigned evaluations;
     int failed;
-    /* progress */
-    gp_solve_progress *prog;
+    /* progress and cancellation of a multistart (NULL: gp_solve_local) */
+    multistart *ms;
+    size_t start;
     int cancel_requested;
     nlopt_opt opt;
 } eval_cache;
@@ -84,12 +104,26 @@ static void ensure(eval_cache *k, const double *x, int need_grad)
     k->has_grad = need_grad;
     k->evaluations++;
     const gp_solve_options *o = k->o;
-    if ((o->cancel && *o->cancel) || k->failed) {
+    multistart *ms = k->ms;
+    const int cancel = o->cancel && *o->cancel;
+    if (cancel || k->failed || (ms && atomic_load(&ms->stop))) {
         k->cancel_requested = 1;
         nlopt_force_stop(k->opt);
-    } else if (o->progress && o->progress_every && k->evaluations % o->progress_every == 0 && k->prog) {
-        k->prog->evaluations = k->evaluations;
-        if (o->progress(o->progress_user, k->prog)) {
+        if (ms && cancel)
+            atomic_store(&ms->stop, 1);
+    } else if (ms && o->progress && o->progress_every && k->evaluations % o->progress_every == 0) {
+        /* never concurrently, and never again once a callback asked to stop */
+        pthread_mutex_lock(&ms->mu);
+        int stop = atomic_load(&ms->stop);
+        if (!stop) {
+            ms->prog.start = k->start;
+            ms->prog.evaluations = k->evaluations;
+            stop = o->progress(o->progress_user, &ms->prog) != 0;
+            if (stop)
+                atomic_store(&ms->stop, 1);
+        }
+        pthread_mutex_unlock(&ms->mu);
+        if (stop) {
             k->cancel_requested = 1;
             nlopt_force_stop(k->opt);
         }
@@ -170,14 +204,15 @@ static void bounds(double *lb, double *ub)
 }
 
 static gp_status local_run(const gp_ren_model *m, const double *x0, const gp_solve_options *o,
-                           gp_solve_start *out, gp_solve_progress *prog, int *cancelled)
+                           gp_solve_start *out, multistart *shared, size_t start, int *cancelled)
 {
     const double t0 = now_s();
     eval_cache k;
     memset(&k, 0, sizeof k);
     k.m = m;
     k.o = o;
-    k.prog = prog;
+    k.ms = shared;
+    k.start = start;
     k.c = malloc(sizeof(double) * m->n_con);
     k.jac = malloc(sizeof(double) * m->n_con * GP_REN_NX);
     double *tol = calloc(m->n_con, sizeof(double));
@@ -290,7 +325,7 @@ gp_status gp_solve_local(const gp_ren_model *m, const double *x0, const gp_solve
         gp_solve_options_default(&d);
         o = &d;
     }
-    return local_run(m, x0, o, out, NULL, NULL);
+    return local_run(m, x0, o, out, NULL, 0, NULL);
 }
 
 /* ---- families ------------------------------------------------------------ */
@@ -417,6 +452,55 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* One thread of a multistart: takes start indices until none is left or
+ * the solve stops. */
+static void *multistart_worker(void *arg)
+{
+    multistart *ms = arg;
+    const gp_solve_options *o = ms->o;
+    for (;;) {
+        pthread_mutex_lock(&ms->mu);
+        const size_t i = ms->next;
+        const int go = i < o->starts && !atomic_load(&ms->stop);
+        if (go)
+            ms->next++;
+        pthread_mutex_unlock(&ms->mu);
+        if (!go)
+            break;
+        gp_solve_start *s = &ms->starts[i];
+        double x0[GP_REN_NX];
+        memcpy(x0, s->x0, sizeof x0);
+        int cancelled = 0;
+        const gp_status st = local_run(ms->m, x0, o, s, ms, i, &cancelled);
+        pthread_mutex_lock(&ms->mu);
+        if (st != GP_OK) {
+            if (ms->status == GP_OK)
+                ms->status = st;
+            atomic_store(&ms->stop, 1);
+        } else if (cancelled) {
+            ms->cancelled = 1;
+            atomic_store(&ms->stop, 1);
+        } else {
+            ms->done[i] = 1;
+            gp_solve_progress *p = &ms->prog;
+            if (s->feasible && s->energy_J < p->best_energy_J)
+                p->best_energy_J = s->energy_J;
+            p->starts_done++;
+            p->fraction = (double)p->starts_done / (double)o->starts;
+            if (o->progress && !atomic_load(&ms->stop)) {
+                p->start = i;
+                p->evaluations = s->evaluations;
+                if (o->progress(o->progress_user, p)) {
+                    ms->cancelled = 1;
+                    atomic_store(&ms->stop, 1);
+                }
+            }
+        }
+        pthread_mutex_unlock(&ms->mu);
+    }
+    return NULL;
+}
+
 gp_status gp_solve_ren(const gp_ren_model *m, const gp_solve_options *o, gp_solve_result *r)
 {
     if (!m || !r)
@@ -431,14 +515,18 @@ gp_status gp_solve_ren(const gp_ren_model *m, const gp_solve_options *o, gp_solv
     if (o->starts == 0 || o->starts > 100000)
         return GP_ERANGE;
     r->starts = calloc(o->starts, sizeof *r->starts);
-    if (!r->starts)
+    unsigned char *done = calloc(o->starts, 1);
+    if (!r->starts || !done) {
+        free(done);
         return GP_ENUMERIC;
+    }
     const double t0 = now_s();
+    /* every start point first, in the PRNG's order: start i gets the same
+     * x0 whatever the number of threads */
     gp_solve_rng rng;
     gp_solve_rng_seed(&rng, o->seed);
-    gp_solve_progress prog = {0, o->starts, 0, 0, HUGE_VAL, 0.0};
     for (size_t s = 0; s < o->starts; s++) {
-        double delta[4], x0[GP_REN_NX];
+        double delta[4], *x0 = r->starts[s].x0;
         for (int j = 0; j < 4; j++)
             delta[j] = o->perturb_rad * (2.0 * gp_solve_rng_uniform(&rng) - 1.0);
         gp_ren_standing(m, delta, x0);
@@ -446,25 +534,48 @@ gp_status gp_solve_ren(const gp_ren_model *m, const gp_solve_options *o, gp_solv
             for (int k = 1; k < GP_REN_NCOEF; k++)
                 x0[j * GP_REN_NCOEF + k] =
                     o->harmonic_noise_rad * (2.0 * gp_solve_rng_uniform(&rng) - 1.0);
-        prog.start = s;
-        int cancelled = 0;
-        const gp_status st = local_run(m, x0, o, &r->starts[s], &prog, &cancelled);
-        if (st != GP_OK)
-            return st;
-        if (cancelled) {
-            r->cancelled = 1;
-            break;
-        }
-        r->n_starts = s + 1;
-        if (r->starts[s].feasible && r->starts[s].energy_J < prog.best_energy_J)
-            prog.best_energy_J = r->starts[s].energy_J;
-        prog.starts_done = s + 1;
-        prog.fraction = (double)(s + 1) / (double)o->starts;
-        if (o->progress && o->progress(o->progress_user, &prog)) {
-            r->cancelled = 1;
-            break;
-        }
     }
+    multistart ms;
+    memset(&ms, 0, sizeof ms);
+    ms.m = m;
+    ms.o = o;
+    ms.starts = r->starts;
+    ms.done = done;
+    ms.prog.starts = o->starts;
+    ms.prog.best_energy_J = HUGE_VAL;
+    ms.status = GP_OK;
+    atomic_init(&ms.stop, 0);
+    if (pthread_mutex_init(&ms.mu, NULL) != 0) {
+        free(done);
+        return GP_ENUMERIC;
+    }
+    /* the calling thread is one of the nt; a thread that cannot be created
+     * only leaves more starts to the others */
+    size_t nt = o->threads > 1 ? (size_t)o->threads : 1;
+    if (nt > o->starts)
+        nt = o->starts;
+    pthread_t *tid = nt > 1 ? malloc(sizeof *tid * (nt - 1)) : NULL;
+    size_t spawned = 0;
+    while (tid && spawned + 1 < nt && pthread_create(&tid[spawned], NULL, multistart_worker, &ms) == 0)
+        spawned++;
+    (void)multistart_worker(&ms);
+    for (size_t j = 0; j < spawned; j++)
+        pthread_join(tid[j], NULL);
+    free(tid);
+    pthread_mutex_destroy(&ms.mu);
+    /* the completed starts, in index order, to the front */
+    size_t n = 0;
+    for (size_t i = 0; i < o->starts; i++)
+        if (done[i]) {
+            if (n != i)
+                r->starts[n] = r->starts[i];
+            n++;
+        }
+    free(done);
+    r->n_starts = n;
+    r->cancelled = ms.cancelled;
+    if (ms.status != GP_OK)
+        return ms.status;
     r->seconds_total = now_s() - t0;
     if (r->n_starts > 0) {
         double *t = malloc(sizeof(double) * r->n_starts);

@@ -3,12 +3,14 @@
  * @brief Ren (2007) paper case (1.5 m/s, 1.0 s, 0.18 s, 101.7 kg, 1.78 m):
  *        wall time per local solve (median over the multistart) and in
  *        total, evaluations, and the cost of one objective + constraint +
- *        Jacobian evaluation. Not a test: prints figures.
+ *        Jacobian evaluation, and the same multistart on 2 threads. Not a
+ *        test: prints figures.
  *
  * Usage: bench_ren [starts] [max_evaluations]
  */
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 #include "gp_ren.h"
@@ -72,6 +74,19 @@ int main(int argc, char **argv)
                r.starts[r.best].energy_J);
     else
         printf("bench_ren: no feasible solution within the evaluation budget\n");
+    /* the same starts on two threads: the same results, in less wall time */
+    gp_solve_result r2;
+    o.threads = 2;
+    if (gp_solve_ren(&m, &o, &r2) != GP_OK)
+        return 1;
+    int same = r2.n_starts == r.n_starts && r2.best == r.best && r2.n_families == r.n_families;
+    for (size_t i = 0; same && i < r.n_starts; i++)
+        same = memcmp(r2.starts[i].x, r.starts[i].x, sizeof r.starts[i].x) == 0;
+    printf("bench_ren: paper case, the same %zu starts with 2 threads: total %.2f s (%.2fx), "
+           "results %s\n",
+           r2.n_starts, r2.seconds_total, r2.seconds_total > 0.0 ? r.seconds_total / r2.seconds_total : 0.0,
+           same ? "identical" : "DIFFER");
+    gp_solve_result_free(&r2);
     gp_solve_result_free(&r);
     free(c);
     free(jac);

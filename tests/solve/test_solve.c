@@ -3,15 +3,18 @@
  * @brief The optimiser layer on a reduced Ren problem (40 samples, few
  *        evaluations, so the suite stays fast also under ASan): PRNG
  *        determinism, a local run that reduces the violation of a standing
- *        start, families, progress callbacks and cancellation.
+ *        start, families, progress callbacks and cancellation, and the
+ *        same results on one thread and on two.
  */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
+#include <stdatomic.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include <cmocka.h>
 
@@ -174,6 +177,137 @@ static void test_cancellation(void **state)
     gp_solve_result_free(&r);
 }
 
+/* A progress callback for threaded solves: no cmocka asserts in it (it runs
+ * on the solve's threads); it records what main checks afterwards. */
+typedef struct watcher {
+    atomic_int inside;      /* set on entry, cleared on exit */
+    atomic_int overlaps;    /* entries that found it set */
+    atomic_int calls;
+    int stop_after;         /* return non-zero from this call on (0: never) */
+    atomic_int bad_fraction;
+    atomic_size_t last_done;
+    atomic_int done_backwards;
+} watcher;
+
+static void watcher_init(watcher *w, int stop_after)
+{
+    atomic_init(&w->inside, 0);
+    atomic_init(&w->overlaps, 0);
+    atomic_init(&w->calls, 0);
+    w->stop_after = stop_after;
+    atomic_init(&w->bad_fraction, 0);
+    atomic_init(&w->last_done, 0);
+    atomic_init(&w->done_backwards, 0);
+}
+
+static int watch_progress(void *user, const gp_solve_progress *p)
+{
+    watcher *w = user;
+    if (atomic_exchange(&w->inside, 1) != 0)
+        atomic_fetch_add(&w->overlaps, 1);
+    const int calls = atomic_fetch_add(&w->calls, 1) + 1;
+    if (!(p->fraction >= 0.0 && p->fraction <= 1.0))
+        atomic_fetch_add(&w->bad_fraction, 1);
+    if (p->starts_done < atomic_load(&w->last_done))
+        atomic_fetch_add(&w->done_backwards, 1);
+    atomic_store(&w->last_done, p->starts_done);
+    /* stay a while: a second thread arriving now would be seen */
+    const struct timespec nap = {0, 200000};
+    nanosleep(&nap, NULL);
+    atomic_store(&w->inside, 0);
+    return w->stop_after > 0 && calls >= w->stop_after;
+}
+
+static void test_threads_give_identical_results(void **state)
+{
+    (void)state;
+    gp_ren_model m;
+    small_model(&m);
+    gp_solve_options o;
+    small_options(&o);
+    o.starts = 3; /* two threads, one takes two starts */
+    o.perturb_rad = 0.3;
+    o.feasibility_tol = 1e9; /* none is feasible in 60 evaluations: count all, for families */
+    gp_solve_result a, b;
+    assert_int_equal(o.threads, 1u); /* the default */
+    assert_int_equal(gp_solve_ren(&m, &o, &a), GP_OK);
+    watcher w;
+    watcher_init(&w, 0);
+    o.threads = 2;
+    o.progress = watch_progress;
+    o.progress_user = &w;
+    o.progress_every = 5;
+    assert_int_equal(gp_solve_ren(&m, &o, &b), GP_OK);
+    assert_false(a.cancelled);
+    assert_false(b.cancelled);
+    assert_int_equal(a.n_starts, 3);
+    assert_int_equal(b.n_starts, 3);
+    for (size_t i = 0; i < a.n_starts; i++) {
+        const gp_solve_start *sa = &a.starts[i], *sb = &b.starts[i];
+        assert_memory_equal(sa->x0, sb->x0, sizeof sa->x0);
+        assert_memory_equal(sa->x, sb->x, sizeof sa->x); /* bit for bit */
+        assert_true(sa->energy_J == sb->energy_J);
+        assert_true(sa->max_violation == sb->max_violation);
+        assert_int_equal(sa->feasible, sb->feasible);
+        assert_int_equal(sa->nlopt_code, sb->nlopt_code);
+        assert_int_equal(sa->evaluations, sb->evaluations);
+        assert_int_equal(sa->family, sb->family);
+    }
+    assert_true(a.n_families > 0 && a.best != SIZE_MAX);
+    assert_int_equal(a.n_families, b.n_families);
+    for (size_t f = 0; f < a.n_families; f++) {
+        assert_int_equal(a.families[f].members, b.families[f].members);
+        assert_int_equal(a.families[f].best, b.families[f].best);
+        assert_true(a.families[f].energy_min_J == b.families[f].energy_min_J);
+        assert_true(a.families[f].energy_max_J == b.families[f].energy_max_J);
+    }
+    assert_int_equal(a.best, b.best);
+    assert_true(b.seconds_total >= 0.0 && b.seconds_median > 0.0);
+    /* the callback: every few evaluations and after each start, one at a time */
+    assert_true(atomic_load(&w.calls) > 3);
+    assert_int_equal(atomic_load(&w.overlaps), 0);
+    assert_int_equal(atomic_load(&w.bad_fraction), 0);
+    assert_int_equal(atomic_load(&w.done_backwards), 0);
+    assert_int_equal(atomic_load(&w.last_done), 3);
+    gp_solve_result_free(&a);
+    gp_solve_result_free(&b);
+}
+
+static void test_threads_cancel_by_callback(void **state)
+{
+    (void)state;
+    gp_ren_model m;
+    small_model(&m);
+    gp_solve_options o;
+    small_options(&o);
+    o.starts = 6;
+    o.threads = 2;
+    watcher w;
+    watcher_init(&w, 4);
+    o.progress = watch_progress;
+    o.progress_user = &w;
+    o.progress_every = 5;
+    gp_solve_result r;
+    assert_int_equal(gp_solve_ren(&m, &o, &r), GP_OK);
+    assert_true(r.cancelled);
+    assert_true(r.n_starts < o.starts);
+    /* not called again once it asked to stop, and never concurrently */
+    assert_int_equal(atomic_load(&w.calls), 4);
+    assert_int_equal(atomic_load(&w.overlaps), 0);
+    /* what is kept is complete: the figures of a finished run */
+    for (size_t i = 0; i < r.n_starts; i++)
+        assert_true(r.starts[i].evaluations > 0 && r.starts[i].seconds > 0.0);
+    gp_solve_result_free(&r);
+    /* by the flag, on two threads: the first evaluations stop */
+    volatile int flag = 1;
+    o.cancel = &flag;
+    o.progress = NULL;
+    assert_int_equal(gp_solve_ren(&m, &o, &r), GP_OK);
+    assert_true(r.cancelled);
+    assert_int_equal(r.n_starts, 0);
+    gp_solve_result_free(&r);
+}
+
 static void test_bad_arguments(void **state)
 {
     (void)state;
@@ -197,6 +331,8 @@ int main(void)
         cmocka_unit_test(test_multistart_is_reproducible_and_reports),
         cmocka_unit_test(test_identical_starts_form_one_family),
         cmocka_unit_test(test_cancellation),
+        cmocka_unit_test(test_threads_give_identical_results),
+        cmocka_unit_test(test_threads_cancel_by_callback),
         cmocka_unit_test(test_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
