@@ -103,7 +103,7 @@ typedef struct gp_ren_options {
 /** Defaults: de Leva male, "sagittal" column (as Ren et al.), Hansen arc,
  *  200 samples, stride 2, knee 0..135 deg, ankle -50..20 deg, mu = 0.6,
  *  Fy >= 0, clearance 1 cm, closure 5 mm, slip 3 cm, smoothing 1 W, KS 50/rad,
- *  horizontal ratio 0 -> 1. */
+ *  horizontal ratio 0 -> 1, plain-chain double support (ds_blend 0). */
 void gp_ren_options_default(gp_ren_options *opt);
 
 /** Constraint groups, in the order they appear in the constraint vector. */

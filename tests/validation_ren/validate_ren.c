@@ -66,6 +66,7 @@ static int solve_case(const gp_ren_input *in, int female, size_t starts, unsigne
     gp_solve_options_default(&so);
     so.starts = starts;
     so.max_evaluations = evals;
+    so.threads = 2; /* results do not depend on it (tests/solve) */
     return gp_solve_ren(m, &so, r) == GP_OK ? 0 : -1;
 }
 
