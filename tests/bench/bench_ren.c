@@ -63,7 +63,7 @@ int main(int argc, char **argv)
     for (size_t i = 0; i < r.n_starts; i++)
         evals += r.starts[i].evaluations;
     printf("bench_ren: paper case, %zu starts (seed %llu, <= %u evaluations each): median %.2f s per solve, "
-           "total %.2f s, %.0f evaluations per solve (issue 7 target: under 2 s for the paper's case, read as per solve)\n",
+           "total %.2f s, %.0f evaluations per solve (target: under 2 s per solve)\n",
            r.n_starts, (unsigned long long)o.seed, o.max_evaluations, r.seconds_median, r.seconds_total,
            r.n_starts ? (double)evals / (double)r.n_starts : 0.0);
     for (size_t f = 0; f < r.n_families; f++)
