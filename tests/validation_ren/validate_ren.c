@@ -51,12 +51,13 @@ static void resample(const double *y, size_t n, double *out)
     }
 }
 
-static int solve_case(const gp_ren_input *in, int female, size_t starts, unsigned evals,
+static int solve_case(const gp_ren_input *in, int female, int blend, size_t starts, unsigned evals,
                       gp_ren_model *m, gp_solve_result *r)
 {
     gp_ren_options ro;
     gp_ren_options_default(&ro);
     ro.sex = female ? GP_DELEVA_FEMALE : GP_DELEVA_MALE;
+    ro.ds_blend = blend;
     gp_field_error fe;
     if (gp_ren_model_init(m, in, &ro, &fe) != GP_OK) {
         fprintf(stderr, "validate_ren: bad input %s = %g\n", fe.field, fe.value);
@@ -358,7 +359,7 @@ int main(int argc, char **argv)
     gp_ren_model m;
     gp_solve_result r;
     fprintf(stderr, "validate_ren: paper case, %zu starts\n", paper_starts);
-    if (solve_case(&paper, 0, paper_starts, evals, &m, &r) != 0)
+    if (solve_case(&paper, 0, 0, paper_starts, evals, &m, &r) != 0)
         return 1;
     fprintf(f, "## The paper's case\n\n");
     fprintf(f, "Inputs: 1.5 m/s, period 1.0 s, double stance 0.18 s, 101.7 kg, 1.78 m (male). "
@@ -402,6 +403,30 @@ int main(int argc, char **argv)
     }
     gp_solve_result_free(&r);
 
+    /* the same starts with the blended double support (an option, off by
+     * default; docs/ren.md says why) */
+    fprintf(stderr, "validate_ren: paper case with ds_blend, %zu starts\n", paper_starts);
+    if (solve_case(&paper, 0, 1, paper_starts, evals, &m, &r) != 0)
+        return 1;
+    fprintf(f, "### The paper's case with blended double support (`ds_blend`)\n\n"
+               "The same %zu starts and budget:\n\n", paper_starts);
+    families_md(f, &r);
+    if (r.best != SIZE_MAX) {
+        gp_ren_sample *s = calloc(m.opt.samples, sizeof *s);
+        if (s && gp_ren_trajectory(&m, r.starts[r.best].x, s, m.opt.samples, NULL) == GP_OK) {
+            double lo = HUGE_VAL, hi = -HUGE_VAL;
+            for (size_t i = 0; i < m.opt.samples; i++) {
+                const double fy = gp_force_to_bw(s[i].grf_y_N[0] + s[i].grf_y_N[1], paper.body_mass_kg);
+                lo = fy < lo ? fy : lo;
+                hi = fy > hi ? fy : hi;
+            }
+            fprintf(f, "Lowest-energy solution: %.1f J; its total vertical GRF ranges %.2f-%.2f BW "
+                       "over the cycle.\n\n", r.starts[r.best].energy_J, lo, hi);
+        }
+        free(s);
+    }
+    gp_solve_result_free(&r);
+
     /* ---- measured walking ---- */
     fprintf(f, "## Fukuchi 2018 WBDS, treadmill, per-condition mean cycles\n\n");
     fprintf(f, "Ren inputs per condition: speed = treadmill speed, period = stride time from "
@@ -421,7 +446,7 @@ int main(int argc, char **argv)
         }
         const gp_ren_input in = {cd.speed, cd.period, cd.ds_s, cd.mass, cd.height};
         fprintf(stderr, "validate_ren: %s, %zu starts\n", cd.file, starts);
-        if (solve_case(&in, cd.female, starts, evals, &m, &r) != 0)
+        if (solve_case(&in, cd.female, 0, starts, evals, &m, &r) != 0)
             return 1;
         fprintf(f, "### %s\n\n", cd.file);
         fprintf(f, "Inputs: %.2f m/s, period %.3f s, double stance %.3f s (%zu of 100 points "
