@@ -92,6 +92,21 @@ $(VALIDATE_BIN): $(BUILD)/tests/validation/validate.o $(BUILD)/tests/validation/
 validate: $(VALIDATE_BIN) $(VALIDATE_EXTRA)
 	$(VALIDATE_BIN) --data $(SHARED)/data/fukuchi2018_wbds --data-opensim $(SHARED)/data/opensim_subject01_walk --out docs --readme README.md
 
+# The reference model's table (core/reference/reference_table.c) is fitted
+# from the measured files, never typed: `make fit-reference` rewrites it, and
+# `make test` refits and fails if the committed table differs.
+.PHONY: fit-reference reference-table-test
+fit-reference: $(VALIDATE_BIN)
+	$(VALIDATE_BIN) --data $(SHARED)/data/fukuchi2018_wbds --write-reference-table core/reference/reference_table.c
+
+reference-table-test: $(VALIDATE_BIN)
+	@if [ -f $(SHARED)/data/fukuchi2018_wbds/meta.json ]; then \
+	    if $(VALIDATE_BIN) --data $(SHARED)/data/fukuchi2018_wbds --check-reference-table 2>/dev/null; \
+	    then echo "[  PASSED  ] 1 test(s)."; \
+	    else echo "[  FAILED  ] 1 test(s), listed below:"; echo "[  FAILED  ] reference-table-test"; exit 1; fi; \
+	else echo "reference-table-test: skipped (no $(SHARED)/data/fukuchi2018_wbds)"; fi
+TEST_TARGETS += reference-table-test
+
 # ---- benchmark -----------------------------------------------------------
 BENCH_BIN := $(BUILD)/tests/bench_core
 $(BENCH_BIN): $(BUILD)/tests/bench/bench_core.o $(CORE_LIB)

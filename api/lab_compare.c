@@ -31,7 +31,7 @@ enum conv { C_ANGLE_DEG, C_ANGLE_RAD, C_MOMENT, C_MOMENT_KG, C_FORCE, C_FORCE_BW
 static const struct unit_def {
     const char *suffix;
     enum conv conv;
-    const char *si; /* the series' SI unit (gp_zhao_side_series_unit) it applies to */
+    const char *si; /* the series' SI unit (gp_gait_side_series_unit) it applies to */
     const char *unit;
 } UNITS[] = {
     {"deg", C_ANGLE_DEG, "rad", "deg"},   {"rad", C_ANGLE_RAD, "rad", "rad"},
@@ -54,13 +54,13 @@ static double conv_apply(enum conv c, double v, double mass)
 static int variable_lookup(const char *name, const struct unit_def **unit)
 {
     for (size_t i = 0; i < GP_ZHAO_SIDE_SERIES; i++) {
-        const char *base = gp_zhao_side_series_name(i);
+        const char *base = gp_gait_side_series_name(i);
         size_t bl = strlen(base);
         if (strncmp(name, base, bl) != 0 || name[bl] != '_')
             continue;
         for (size_t u = 0; u < N_UNITS; u++)
             if (strcmp(name + bl + 1, UNITS[u].suffix) == 0 &&
-                strcmp(UNITS[u].si, gp_zhao_side_series_unit(i)) == 0) {
+                strcmp(UNITS[u].si, gp_gait_side_series_unit(i)) == 0) {
                 *unit = &UNITS[u];
                 return (int)i;
             }
@@ -291,10 +291,10 @@ gp_status gp_lab_api_compare(const char *body, size_t len, char **out, size_t *o
     /* The prediction, on a fine grid. */
     req.options.samples = PRED_SAMPLES;
     gp_zhao_result res;
-    size_t bytes = gp_zhao_result_bytes(PRED_SAMPLES);
+    size_t bytes = gp_gait_result_bytes(PRED_SAMPLES);
     store = malloc(bytes);
     gp_field_error fe;
-    if (store == NULL || gp_zhao_result_bind(&res, store, bytes, PRED_SAMPLES) != GP_OK ||
+    if (store == NULL || gp_gait_result_bind(&res, store, bytes, PRED_SAMPLES) != GP_OK ||
         gp_zhao_predict(&req.input, &req.options, &res, &fe) != GP_OK) {
         gp_api_error_set(err, 500, "internal", NULL, "the prediction failed");
         goto done;
@@ -353,7 +353,7 @@ gp_status gp_lab_api_compare(const char *body, size_t len, char **out, size_t *o
             gp_api_error_set(err, 500, "internal", NULL, "out of memory");
             goto done;
         }
-        const double *y = gp_zhao_side_series(zs, (size_t)idx);
+        const double *y = gp_gait_side_series(zs, (size_t)idx);
         json_t *pa = json_array();
         for (size_t i = 0; i < n; i++) {
             pred[i] = conv_apply(u->conv, pred_at(y, PRED_SAMPLES, x[i] / 100.0 + shift), mass);

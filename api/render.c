@@ -74,7 +74,7 @@ static const struct side_def {
 
 static const double *side_series(const gp_zhao_side *s, int i)
 {
-    return gp_zhao_side_series(s, (size_t)i);
+    return gp_gait_side_series(s, (size_t)i);
 }
 
 /** Unit suffix of a converted quantity (also the "units" map's value). */
@@ -287,7 +287,7 @@ gp_status gp_api_predict_render(const gp_api_request *req, gp_api_renderer fn,
     if (st != GP_OK)
         return st;
 
-    size_t nb = gp_zhao_result_bytes(req->options.samples);
+    size_t nb = gp_gait_result_bytes(req->options.samples);
     void *storage = malloc(nb);
     if (storage == NULL) {
         gp_api_error_set(err, 500, "internal", NULL, "out of memory for %zu samples",
@@ -295,7 +295,7 @@ gp_status gp_api_predict_render(const gp_api_request *req, gp_api_renderer fn,
         return GP_ESIZE;
     }
     gp_zhao_result r;
-    st = gp_zhao_result_bind(&r, storage, nb, req->options.samples);
+    st = gp_gait_result_bind(&r, storage, nb, req->options.samples);
     if (st == GP_OK) {
         gp_field_error fe;
         memset(&fe, 0, sizeof fe);

@@ -27,6 +27,7 @@
 #include <stddef.h>
 
 #include "gp_error.h"
+#include "gp_gait.h"
 
 /** Version of the model's numerics; part of every cache key. */
 #define GP_ZHAO_MODEL_NAME "zhao2026"
@@ -57,12 +58,8 @@ const char *gp_zhao_variant_name(gp_zhao_variant v);
 /** Variant from its name; writes *out only on success (else GP_EVARIANT). */
 gp_status gp_zhao_variant_from_name(const char *name, gp_zhao_variant *out);
 
-/** The three inputs, canonical SI. */
-typedef struct gp_zhao_input {
-    double leg_length_m;          /**< ASIS to medial malleolus */
-    double body_mass_kg;
-    double cadence_strides_per_s; /**< strides (same-foot contacts) per second */
-} gp_zhao_input;
+/** The inputs and the result are the common gait types (gp_gait.h). */
+typedef gp_gait_input gp_zhao_input;
 
 typedef struct gp_zhao_options {
     size_t samples;                  /**< points over 0..100 % inclusive */
@@ -73,15 +70,16 @@ typedef struct gp_zhao_options {
 /** Defaults: 101 samples, 0.12 double support (the paper), rollover. */
 gp_zhao_options gp_zhao_options_default(void);
 
-/** Accepted ranges (inclusive); docs/model.md justifies them. */
-#define GP_ZHAO_LEG_LENGTH_MIN_M 0.60
-#define GP_ZHAO_LEG_LENGTH_MAX_M 1.20
-#define GP_ZHAO_BODY_MASS_MIN_KG 30.0
-#define GP_ZHAO_BODY_MASS_MAX_KG 250.0
-#define GP_ZHAO_CADENCE_MIN_STRIDES_PER_S 0.50
-#define GP_ZHAO_CADENCE_MAX_STRIDES_PER_S 1.50
-#define GP_ZHAO_SAMPLES_MIN 3
-#define GP_ZHAO_SAMPLES_MAX 100001
+/** Accepted ranges (inclusive): the common ones (gp_gait.h), and the
+ *  model's own double-support fraction. */
+#define GP_ZHAO_LEG_LENGTH_MIN_M GP_GAIT_LEG_LENGTH_MIN_M
+#define GP_ZHAO_LEG_LENGTH_MAX_M GP_GAIT_LEG_LENGTH_MAX_M
+#define GP_ZHAO_BODY_MASS_MIN_KG GP_GAIT_BODY_MASS_MIN_KG
+#define GP_ZHAO_BODY_MASS_MAX_KG GP_GAIT_BODY_MASS_MAX_KG
+#define GP_ZHAO_CADENCE_MIN_STRIDES_PER_S GP_GAIT_CADENCE_MIN_STRIDES_PER_S
+#define GP_ZHAO_CADENCE_MAX_STRIDES_PER_S GP_GAIT_CADENCE_MAX_STRIDES_PER_S
+#define GP_ZHAO_SAMPLES_MIN GP_GAIT_SAMPLES_MIN
+#define GP_ZHAO_SAMPLES_MAX GP_GAIT_SAMPLES_MAX
 #define GP_ZHAO_DOUBLE_SUPPORT_MIN 0.04
 #define GP_ZHAO_DOUBLE_SUPPORT_MAX 0.20
 
@@ -92,84 +90,12 @@ gp_zhao_options gp_zhao_options_default(void);
 gp_status gp_zhao_validate(const gp_zhao_input *in, const gp_zhao_options *opt,
                            gp_field_error *err);
 
-/** Phase of the gait cycle at a sample. */
-typedef enum gp_gait_phase {
-    GP_PHASE_DOUBLE_SUPPORT_LEFT_LEADING = 0, /**< 0 .. d */
-    GP_PHASE_SINGLE_SUPPORT_LEFT = 1,         /**< d .. 0.5 */
-    GP_PHASE_DOUBLE_SUPPORT_RIGHT_LEADING = 2,/**< 0.5 .. 0.5 + d */
-    GP_PHASE_SINGLE_SUPPORT_RIGHT = 3         /**< 0.5 + d .. 1 */
-} gp_gait_phase;
+typedef gp_gait_side gp_zhao_side;
+typedef gp_gait_result gp_zhao_result;
 
-/** Name of a phase ("double_support_left_leading", ...), or NULL. */
-const char *gp_gait_phase_name(gp_gait_phase p);
-
-/** Gait events as fractions of the cycle (0..1). */
-typedef struct gp_gait_events {
-    double left_heel_strike;   /**< always 0 */
-    double right_toe_off;      /**< d */
-    double right_heel_strike;  /**< 0.5 */
-    double left_toe_off;       /**< 0.5 + d */
-} gp_gait_events;
-
-/** Series of one side; each points at `samples` doubles. */
-typedef struct gp_zhao_side {
-    double *hip_flexion_rad;
-    double *knee_flexion_rad;
-    double *hip_extensor_moment_Nm;
-    double *knee_extensor_moment_Nm;
-    double *ankle_plantarflexor_moment_Nm;
-    double *grf_vertical_N;
-    double *grf_anterior_N;
-} gp_zhao_side;
-
-/** Number of gp_zhao_side series. */
+/** Number of series the model predicts per side (gp_gait.h order; it has
+ *  no ankle angle: MODEL-NOTES 3). */
 #define GP_ZHAO_SIDE_SERIES 7
-
-/** Series `index` (0 .. GP_ZHAO_SIDE_SERIES-1, in the order of
- *  gp_zhao_side's fields) of a side, or NULL for a bad index. */
-const double *gp_zhao_side_series(const gp_zhao_side *side, size_t index);
-/** Its base name ("hip_flexion", "knee_flexion", "hip_extensor_moment",
- *  "knee_extensor_moment", "ankle_plantarflexor_moment", "grf_vertical",
- *  "grf_anterior") and SI unit ("rad", "N*m", "N"); NULL for a bad index. */
-const char *gp_zhao_side_series_name(size_t index);
-const char *gp_zhao_side_series_unit(size_t index);
-
-/**
- * A prediction. Bind it to caller storage with gp_zhao_result_bind; the
- * series then point into that storage (no ownership is taken).
- */
-typedef struct gp_zhao_result {
-    size_t samples;
-    double *cycle_fraction;        /**< 0 .. 1 */
-    double *time_s;                /**< from left heel strike */
-    unsigned char *phase;          /**< gp_gait_phase per sample */
-    gp_zhao_side left, right;
-    double *grf_total_vertical_N;
-    double *grf_total_anterior_N;
-    gp_gait_events events;
-    double cycle_period_s;
-    double mean_grf_vertical_N;    /**< over samples 0 .. n-2 (one period) */
-    double mean_grf_anterior_N;
-    /** Physical plausibility: the smallest vertical GRF under a foot that is
-     *  on the ground [N], and the cycle fraction where it occurs. Negative
-     *  means the ground would have to pull the foot down: the inputs lie
-     *  where the model (the Table 1 angles driving rigid limbs) is no longer
-     *  physical, typically a very short double support with a fast cadence
-     *  and long legs (docs/model.md section 8). */
-    double min_stance_grf_vertical_N;
-    double min_stance_grf_at_fraction;
-} gp_zhao_result;
-
-/** Bytes of storage a result of n samples needs (doubles, then phases). */
-size_t gp_zhao_result_bytes(size_t samples);
-
-/**
- * Point the result's series into `storage` (at least
- * gp_zhao_result_bytes(samples) bytes, aligned for double). The caller keeps
- * ownership of storage. GP_EINVAL for NULL, GP_ESIZE if bytes is too small.
- */
-gp_status gp_zhao_result_bind(gp_zhao_result *res, void *storage, size_t bytes,
-                              size_t samples);
 
 /**
  * Predict one gait cycle. `res` must be bound for opt->samples samples.

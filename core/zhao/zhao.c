@@ -151,39 +151,10 @@ gp_status gp_zhao_variant_from_name(const char *name, gp_zhao_variant *out)
     return GP_EVARIANT;
 }
 
-static const char *const phase_names[4] = {
-    "double_support_left_leading", "single_support_left",
-    "double_support_right_leading", "single_support_right"};
-
-const char *gp_gait_phase_name(gp_gait_phase p)
-{
-    if ((int)p < 0 || (int)p > 3)
-        return NULL;
-    return phase_names[p];
-}
-
 gp_zhao_options gp_zhao_options_default(void)
 {
     gp_zhao_options o = {101, 0.12, GP_ZHAO_ROLLOVER};
     return o;
-}
-
-static gp_status check_field(const char *field, const char *unit, double v,
-                             double lo, double hi, gp_field_error *err)
-{
-    gp_status st = GP_OK;
-    if (!isfinite(v))
-        st = GP_ENOTFINITE;
-    else if (!(v >= lo && v <= hi))
-        st = GP_ERANGE;
-    if (st != GP_OK && err) {
-        err->field = field;
-        err->unit = unit;
-        err->min = lo;
-        err->max = hi;
-        err->value = v;
-    }
-    return st;
 }
 
 gp_status gp_zhao_validate(const gp_zhao_input *in, const gp_zhao_options *opt,
@@ -191,31 +162,14 @@ gp_status gp_zhao_validate(const gp_zhao_input *in, const gp_zhao_options *opt,
 {
     if (!in || !opt)
         return GP_EINVAL;
-    gp_status st;
-    if ((st = check_field("leg_length", "m", in->leg_length_m, GP_ZHAO_LEG_LENGTH_MIN_M,
-                          GP_ZHAO_LEG_LENGTH_MAX_M, err)) != GP_OK)
+    gp_status st = gp_gait_validate_input(in, opt->samples, err);
+    if (st != GP_OK)
         return st;
-    if ((st = check_field("body_mass", "kg", in->body_mass_kg, GP_ZHAO_BODY_MASS_MIN_KG,
-                          GP_ZHAO_BODY_MASS_MAX_KG, err)) != GP_OK)
-        return st;
-    if ((st = check_field("cadence", "strides/s", in->cadence_strides_per_s,
-                          GP_ZHAO_CADENCE_MIN_STRIDES_PER_S,
-                          GP_ZHAO_CADENCE_MAX_STRIDES_PER_S, err)) != GP_OK)
-        return st;
-    if (opt->samples < GP_ZHAO_SAMPLES_MIN || opt->samples > GP_ZHAO_SAMPLES_MAX) {
-        if (err) {
-            err->field = "samples";
-            err->unit = "count";
-            err->min = GP_ZHAO_SAMPLES_MIN;
-            err->max = GP_ZHAO_SAMPLES_MAX;
-            err->value = (double)opt->samples;
-        }
-        return GP_ESIZE;
-    }
-    if ((st = check_field("double_support_fraction", "fraction",
-                          opt->double_support_fraction, GP_ZHAO_DOUBLE_SUPPORT_MIN,
-                          GP_ZHAO_DOUBLE_SUPPORT_MAX, err)) != GP_OK)
-        return st;
+    const double d = opt->double_support_fraction;
+    if (!isfinite(d) || !(d >= GP_ZHAO_DOUBLE_SUPPORT_MIN && d <= GP_ZHAO_DOUBLE_SUPPORT_MAX))
+        return gp_gait_field_error(err, isfinite(d) ? GP_ERANGE : GP_ENOTFINITE,
+                                   "double_support_fraction", "fraction",
+                                   GP_ZHAO_DOUBLE_SUPPORT_MIN, GP_ZHAO_DOUBLE_SUPPORT_MAX, d);
     if ((int)opt->variant < 0 || opt->variant >= GP_ZHAO_VARIANT_COUNT) {
         if (err) {
             err->field = "variant";
@@ -720,78 +674,6 @@ gp_status gp_zhao_dynamics(const gp_zhao_body *b, gp_zhao_variant variant,
 
 /* ---- a whole cycle ----------------------------------------------------- */
 
-static const struct {
-    const char *name, *unit;
-} side_series_info[GP_ZHAO_SIDE_SERIES] = {
-    {"hip_flexion", "rad"},           {"knee_flexion", "rad"},
-    {"hip_extensor_moment", "N*m"},   {"knee_extensor_moment", "N*m"},
-    {"ankle_plantarflexor_moment", "N*m"}, {"grf_vertical", "N"},
-    {"grf_anterior", "N"},
-};
-
-const double *gp_zhao_side_series(const gp_zhao_side *side, size_t index)
-{
-    if (!side)
-        return NULL;
-    switch (index) {
-    case 0: return side->hip_flexion_rad;
-    case 1: return side->knee_flexion_rad;
-    case 2: return side->hip_extensor_moment_Nm;
-    case 3: return side->knee_extensor_moment_Nm;
-    case 4: return side->ankle_plantarflexor_moment_Nm;
-    case 5: return side->grf_vertical_N;
-    case 6: return side->grf_anterior_N;
-    default: return NULL;
-    }
-}
-
-const char *gp_zhao_side_series_name(size_t index)
-{
-    return index < GP_ZHAO_SIDE_SERIES ? side_series_info[index].name : NULL;
-}
-
-const char *gp_zhao_side_series_unit(size_t index)
-{
-    return index < GP_ZHAO_SIDE_SERIES ? side_series_info[index].unit : NULL;
-}
-
-size_t gp_zhao_result_bytes(size_t samples)
-{
-    const size_t doubles = 2 + 2 * GP_ZHAO_SIDE_SERIES + 2;
-    return samples * (doubles * sizeof(double) + sizeof(unsigned char));
-}
-
-gp_status gp_zhao_result_bind(gp_zhao_result *res, void *storage, size_t bytes,
-                              size_t samples)
-{
-    if (!res || !storage)
-        return GP_EINVAL;
-    if (samples == 0 || samples > GP_ZHAO_SAMPLES_MAX || bytes < gp_zhao_result_bytes(samples))
-        return GP_ESIZE;
-    double *p = storage;
-    gp_zhao_result r;
-    memset(&r, 0, sizeof r);
-    r.samples = samples;
-    r.cycle_fraction = p; p += samples;
-    r.time_s = p; p += samples;
-    gp_zhao_side *sides[2] = {&r.left, &r.right};
-    for (int i = 0; i < 2; i++) {
-        gp_zhao_side *sd = sides[i];
-        sd->hip_flexion_rad = p; p += samples;
-        sd->knee_flexion_rad = p; p += samples;
-        sd->hip_extensor_moment_Nm = p; p += samples;
-        sd->knee_extensor_moment_Nm = p; p += samples;
-        sd->ankle_plantarflexor_moment_Nm = p; p += samples;
-        sd->grf_vertical_N = p; p += samples;
-        sd->grf_anterior_N = p; p += samples;
-    }
-    r.grf_total_vertical_N = p; p += samples;
-    r.grf_total_anterior_N = p; p += samples;
-    r.phase = (unsigned char *)p;
-    *res = r;
-    return GP_OK;
-}
-
 static gp_gait_phase phase_of(const gp_zhao_state *s)
 {
     if (s->stance[0] && s->stance[1])
@@ -840,7 +722,13 @@ gp_status gp_zhao_predict(const gp_zhao_input *in, const gp_zhao_options *opt,
             sd->ankle_plantarflexor_moment_Nm[i] = o.ankle_plantarflexor_Nm[k];
             sd->grf_vertical_N[i] = o.grf_vertical_N[k];
             sd->grf_anterior_N[i] = o.grf_anterior_N[k];
+            /* not predicted: no ankle angle (MODEL-NOTES 3), no bands */
+            sd->ankle_dorsiflexion_rad[i] = NAN;
+            for (size_t q = 0; q < GP_GAIT_SIDE_SERIES; q++)
+                sd->lower[q][i] = sd->upper[q][i] = NAN;
         }
+        for (int q = 0; q < 2; q++)
+            res->total_lower[q][i] = res->total_upper[q][i] = NAN;
         for (int k = 0; k < 2; k++)
             if (s.stance[k] && s.load_share[k] > 0.0 && o.grf_vertical_N[k] < min_fy) {
                 min_fy = o.grf_vertical_N[k];
@@ -863,5 +751,7 @@ gp_status gp_zhao_predict(const gp_zhao_input *in, const gp_zhao_options *opt,
     res->mean_grf_anterior_N = sum_fx / (double)(n - 1);
     res->min_stance_grf_vertical_N = isfinite(min_fy) ? min_fy : 0.0;
     res->min_stance_grf_at_fraction = min_at;
+    res->has_ankle = 0;   /* no ankle angle: MODEL-NOTES 3 */
+    res->band_level = 0.0;
     return GP_OK;
 }

@@ -94,10 +94,10 @@ int main(void)
             gp_zhao_options opt = gp_zhao_options_default();
             opt.variant = (gp_zhao_variant)v;
             opt.samples = sizes[s];
-            const size_t nb = gp_zhao_result_bytes(opt.samples);
+            const size_t nb = gp_gait_result_bytes(opt.samples);
             void *buf = malloc(nb);
             gp_zhao_result res;
-            if (!buf || gp_zhao_result_bind(&res, buf, nb, opt.samples) != GP_OK) {
+            if (!buf || gp_gait_result_bind(&res, buf, nb, opt.samples) != GP_OK) {
                 fprintf(stderr, "bench: cannot allocate the result\n");
                 return 1;
             }

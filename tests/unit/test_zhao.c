@@ -61,7 +61,7 @@ static void test_validation_names_field_unit_range(void **state)
     };
     tu_result t;
     tu_result_alloc(&t, 101);
-    const size_t nb = gp_zhao_result_bytes(101);
+    const size_t nb = gp_gait_result_bytes(101);
     unsigned char *pristine = malloc(nb);
     assert_non_null(pristine);
     memset(t.storage, 0xAB, nb);
@@ -131,8 +131,8 @@ static void test_options_samples_variant_buffers(void **state)
     /* buffers: too small, wrong sample count */
     gp_zhao_result r;
     double small[8];
-    assert_int_equal(gp_zhao_result_bind(&r, small, sizeof small, 101), GP_ESIZE);
-    assert_int_equal(gp_zhao_result_bind(NULL, small, sizeof small, 3), GP_EINVAL);
+    assert_int_equal(gp_gait_result_bind(&r, small, sizeof small, 101), GP_ESIZE);
+    assert_int_equal(gp_gait_result_bind(NULL, small, sizeof small, 3), GP_EINVAL);
     tu_result t;
     tu_result_alloc(&t, 51);
     opt = gp_zhao_options_default(); /* 101 samples, result bound for 51 */
@@ -287,17 +287,20 @@ static void test_right_is_left_half_cycle_later(void **state)
             tu_predict(&in, &opt, &t);
             const size_t n = ns[q], per = n - 1, half = per / 2;
             for (size_t sr = 0; sr < GP_ZHAO_SIDE_SERIES; sr++) {
-                const double *L = gp_zhao_side_series(&t.r.left, sr);
-                const double *R = gp_zhao_side_series(&t.r.right, sr);
+                const double *L = gp_gait_side_series(&t.r.left, sr);
+                const double *R = gp_gait_side_series(&t.r.right, sr);
                 assert_non_null(L);
-                assert_non_null(gp_zhao_side_series_name(sr));
-                assert_non_null(gp_zhao_side_series_unit(sr));
+                assert_non_null(gp_gait_side_series_name(sr));
+                assert_non_null(gp_gait_side_series_unit(sr));
                 const double tol = 1e-9 * tu_max_abs(L, n);
                 for (size_t k = 0; k < n; k++)
                     TU_NEAR(R[k], L[(k + half) % per], tol);
             }
-            assert_null(gp_zhao_side_series(&t.r.left, GP_ZHAO_SIDE_SERIES));
-            assert_null(gp_zhao_side_series_name(GP_ZHAO_SIDE_SERIES));
+            /* the ankle angle is not a Zhao series (MODEL-NOTES 3) */
+            assert_int_equal(t.r.has_ankle, 0);
+            assert_true(t.r.band_level == 0.0);
+            assert_null(gp_gait_side_series(&t.r.left, GP_GAIT_SIDE_SERIES));
+            assert_null(gp_gait_side_series_name(GP_GAIT_SIDE_SERIES));
             tu_result_free(&t);
         }
     }
@@ -644,7 +647,7 @@ static void test_concurrent_predictions_identical(void **state)
         tu_result serial;
         tu_predict(&jobs[k].in, &jobs[k].opt, &serial);
         assert_memory_equal(serial.storage, jobs[k].res.storage,
-                            gp_zhao_result_bytes(jobs[k].opt.samples));
+                            gp_gait_result_bytes(jobs[k].opt.samples));
         tu_result_free(&serial);
         tu_result_free(&jobs[k].res);
     }

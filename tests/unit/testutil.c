@@ -19,10 +19,10 @@ gp_zhao_input tu_reference_input(void)
 
 void tu_result_alloc(tu_result *t, size_t samples)
 {
-    const size_t nb = gp_zhao_result_bytes(samples);
+    const size_t nb = gp_gait_result_bytes(samples);
     t->storage = malloc(nb);
     assert_non_null(t->storage);
-    assert_int_equal(gp_zhao_result_bind(&t->r, t->storage, nb, samples), GP_OK);
+    assert_int_equal(gp_gait_result_bind(&t->r, t->storage, nb, samples), GP_OK);
 }
 
 void tu_result_free(tu_result *t)

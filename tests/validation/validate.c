@@ -34,6 +34,7 @@
 
 #include "csv.h"
 #include "gp_error.h"
+#include "gp_reference.h"
 #include "gp_stats.h"
 #include "gp_units.h"
 #include "gp_zhao.h"
@@ -46,6 +47,15 @@
 #define NSIDE 2
 #define NVAR 7
 #define NVARIANT ((size_t)GP_ZHAO_VARIANT_COUNT)
+/* The rows of every table: the Zhao variants, then the normative mean (the
+ * clinic's alternative: the mean of the other subjects, per kg) and the
+ * data-driven reference model, both fitted leave-one-subject-out on the
+ * WBDS conditions and on all of them for another lab's subject. */
+#define ROW_MEAN NVARIANT
+#define ROW_REF (NVARIANT + 1)
+#define NMODEL (NVARIANT + 2)
+/* the seven variables the Zhao model predicts, then the ankle angle */
+#define NVAR_ALL 8
 
 typedef enum var_kind { K_ANGLE, K_MOMENT, K_FORCE } var_kind;
 
@@ -61,7 +71,7 @@ typedef struct var_def {
     double paper_rho;
 } var_def;
 
-static const var_def VARS[NVAR] = {
+static const var_def VARS[NVAR_ALL] = {
     {"Hip flexion angle", "deg", "hip_flexion_deg", K_ANGLE, 7.38, 0.99},
     {"Knee flexion angle", "deg", "knee_flexion_deg", K_ANGLE, 9.84, 0.98},
     {"Hip extensor moment", "N·m/kg", "hip_extensor_moment_Nm_per_kg",
@@ -72,14 +82,26 @@ static const var_def VARS[NVAR] = {
      "ankle_plantarflexor_moment_Nm_per_kg", K_MOMENT, 13.06, 0.93},
     {"Vertical GRF", "BW", "grf_vertical_BW", K_FORCE, 9.99, 0.94},
     {"Anterior-posterior GRF", "BW", "grf_anterior_BW", K_FORCE, 11.83, 0.93},
+    /* not in the Zhao model (MODEL-NOTES 3): no paper figure */
+    {"Ankle dorsiflexion angle", "deg", "ankle_dorsiflexion_deg", K_ANGLE, NAN, NAN},
 };
+
+/** A table row's name. */
+static const char *row_name(size_t row)
+{
+    if (row == ROW_MEAN)
+        return "normative mean";
+    if (row == ROW_REF)
+        return GP_REFERENCE_MODEL_NAME;
+    return gp_zhao_variant_name((gp_zhao_variant)row);
+}
 
 static const char *const SIDE_NAME[NSIDE] = {"left", "right"};
 
 /** The model series of variable `var` of one side (SI). */
 static const double *side_series(const gp_zhao_side *s, size_t var)
 {
-    return gp_zhao_side_series(s, var);
+    return gp_gait_side_series(s, var);
 }
 
 /** SI model value to the comparison unit: the only conversion, gp_units.h. */
@@ -94,10 +116,13 @@ static double to_unit(var_kind k, double si, double mass_kg)
 
 /** Results of one variant on one condition. */
 typedef struct variant_run {
-    double pred[NSIDE][NVAR][NS]; /**< each side in its own cycle, unit of VARS */
-    gp_agreement ag[NSIDE][NVAR];
-    int best_lag[NSIDE][NVAR];    /**< % of cycle; > 0: the prediction is early */
-    double best_rho[NSIDE][NVAR];
+    double pred[NSIDE][NVAR_ALL][NS]; /**< each side in its own cycle, unit of VARS */
+    /** the prediction band, where the row has one (has_band) */
+    double lo[NSIDE][NVAR_ALL][NS], hi[NSIDE][NVAR_ALL][NS];
+    int has_band, has_ankle;
+    gp_agreement ag[NSIDE][NVAR_ALL];
+    int best_lag[NSIDE][NVAR_ALL];    /**< % of cycle; > 0: the prediction is early */
+    double best_rho[NSIDE][NVAR_ALL];
     double mean_v_bw, mean_ap_bw; /**< total GRF cycle means / (M g) */
     gp_gait_events events;
     double period_s;
@@ -140,9 +165,9 @@ typedef struct condition {
     double speed_m_s;    /**< NaN if absent */
     double leg_m, mass_kg, height_m, cadence_spm, cadence_sps;
     char crosscheck[200];
-    double meas[NSIDE][NVAR][NS]; /**< each side in its own cycle */
+    double meas[NSIDE][NVAR_ALL][NS]; /**< each side in its own cycle */
     double meas_mean_v_bw, meas_mean_ap_bw;
-    variant_run run[GP_ZHAO_VARIANT_COUNT];
+    variant_run run[NMODEL];
 } condition;
 
 static void die(const char *msg)
@@ -373,7 +398,7 @@ static int read_measured(condition *c, const char *dir, char *err)
         return -1;
     c->fnv[0] = t.fnv1a;
     for (size_t s = 0; s < NSIDE; s++)
-        for (size_t v = 0; v < NVAR; v++) {
+        for (size_t v = 0; v < NVAR_ALL; v++) {
             char name[128];
             snprintf(name, sizeof name, "%s_%s", SIDE_NAME[s], VARS[v].column);
             if (vd_table_numeric(&t, name, c->meas[s][v], err, VD_ERR_LEN) != 0) {
@@ -407,7 +432,7 @@ typedef struct opensim_col {
     double sign;
 } opensim_col;
 
-static const opensim_col OPENSIM_COLS[NVAR] = {
+static const opensim_col OPENSIM_COLS[NVAR_ALL] = {
     /* hip_flexion: + = flexion, as Fukuchi's hip flexion. */
     {"native_hip_flexion_deg", +1.0},
     /* knee_angle: + = EXTENSION (flexion negative); Fukuchi: + = flexion. */
@@ -426,6 +451,8 @@ static const opensim_col OPENSIM_COLS[NVAR] = {
     /* Force of the ground on the foot, + = anterior (walking direction,
      * propulsive), as Fukuchi's. */
     {"grf_anterior_N", +1.0},
+    /* ankle_angle: + = dorsiflexion, as Fukuchi's. */
+    {"native_ankle_angle_deg", +1.0},
 };
 
 /** An OpenSim native value in the comparison unit and sign of VARS[v]. */
@@ -533,7 +560,7 @@ static int read_opensim(condition *c, const dataset *d, char *err)
             vd_table_free(&t);
             return -1;
         }
-        for (size_t v = 0; v < NVAR; v++) {
+        for (size_t v = 0; v < NVAR_ALL; v++) {
             if (vd_table_numeric(&t, OPENSIM_COLS[v].native, native, err,
                                  VD_ERR_LEN) != 0 ||
                 vd_table_numeric(&t, VARS[v].column, conv, err, VD_ERR_LEN) != 0) {
@@ -577,6 +604,10 @@ static int read_opensim(condition *c, const dataset *d, char *err)
 
 /* ---- prediction and agreement -------------------------------------------- */
 
+/* A model's prediction of condition c (in res) into row `row`: each side in
+ * its own cycle, in the comparison units, with agreement figures. */
+static int record_run(condition *c, size_t row, const gp_gait_result *res, char *err);
+
 static int run_variant(condition *c, gp_zhao_variant var, void *storage,
                        size_t bytes, char *err)
 {
@@ -585,12 +616,11 @@ static int run_variant(condition *c, gp_zhao_variant var, void *storage,
     gp_zhao_result res;
     gp_field_error fe;
     gp_status st;
-    variant_run *r = &c->run[var];
     opt.samples = NS;
     opt.variant = var;
     memset(&fe, 0, sizeof fe);
-    if ((st = gp_zhao_result_bind(&res, storage, bytes, NS)) != GP_OK) {
-        vd_errorf(err, VD_ERR_LEN, "gp_zhao_result_bind: %s", gp_strerror(st));
+    if ((st = gp_gait_result_bind(&res, storage, bytes, NS)) != GP_OK) {
+        vd_errorf(err, VD_ERR_LEN, "gp_gait_result_bind: %s", gp_strerror(st));
         return -1;
     }
     st = gp_zhao_predict(&in, &opt, &res, &fe);
@@ -609,15 +639,30 @@ static int run_variant(condition *c, gp_zhao_variant var, void *storage,
                   "asked for %d", c->id, res.samples, NS);
         return -1;
     }
-    for (size_t v = 0; v < NVAR; v++) {
-        const double *l = side_series(&res.left, v);
-        const double *rt = side_series(&res.right, v);
+    return record_run(c, (size_t)var, &res, err);
+}
+
+static int record_run(condition *c, size_t row, const gp_gait_result *res, char *err)
+{
+    variant_run *r = &c->run[row];
+    gp_status st;
+    const size_t nvar = res->has_ankle ? NVAR_ALL : NVAR;
+    r->has_band = res->band_level > 0.0;
+    r->has_ankle = res->has_ankle;
+    for (size_t v = 0; v < NVAR_ALL; v++) {
+        const int have = v < nvar;
+        const double *l = have ? side_series(&res->left, v) : NULL;
+        const double *rt = have ? side_series(&res->right, v) : NULL;
         for (size_t k = 0; k < NS; k++) {
             /* left: model cycle = left cycle; right: right heel strike is at
              * model sample 50, so right-cycle k is model (k+50) mod 100. */
-            r->pred[0][v][k] = to_unit(VARS[v].kind, l[k], c->mass_kg);
-            r->pred[1][v][k] =
-                to_unit(VARS[v].kind, rt[(k + HALF) % NP], c->mass_kg);
+            const size_t kr = (k + HALF) % NP;
+            r->pred[0][v][k] = have ? to_unit(VARS[v].kind, l[k], c->mass_kg) : (double)NAN;
+            r->pred[1][v][k] = have ? to_unit(VARS[v].kind, rt[kr], c->mass_kg) : (double)NAN;
+            r->lo[0][v][k] = r->has_band && have ? to_unit(VARS[v].kind, res->left.lower[v][k], c->mass_kg) : (double)NAN;
+            r->hi[0][v][k] = r->has_band && have ? to_unit(VARS[v].kind, res->left.upper[v][k], c->mass_kg) : (double)NAN;
+            r->lo[1][v][k] = r->has_band && have ? to_unit(VARS[v].kind, res->right.lower[v][kr], c->mass_kg) : (double)NAN;
+            r->hi[1][v][k] = r->has_band && have ? to_unit(VARS[v].kind, res->right.upper[v][kr], c->mass_kg) : (double)NAN;
         }
     }
     r->asymmetry = 0.0;
@@ -641,25 +686,31 @@ static int run_variant(condition *c, gp_zhao_variant var, void *storage,
             r->closure_var = v;
         }
     }
-    r->mean_v_bw = gp_force_to_bw(res.mean_grf_vertical_N, c->mass_kg);
-    r->mean_ap_bw = gp_force_to_bw(res.mean_grf_anterior_N, c->mass_kg);
-    r->events = res.events;
-    r->period_s = res.cycle_period_s;
+    r->mean_v_bw = gp_force_to_bw(res->mean_grf_vertical_N, c->mass_kg);
+    r->mean_ap_bw = gp_force_to_bw(res->mean_grf_anterior_N, c->mass_kg);
+    r->events = res->events;
+    r->period_s = res->cycle_period_s;
 
     for (size_t s = 0; s < NSIDE; s++)
-        for (size_t v = 0; v < NVAR; v++) {
+        for (size_t v = 0; v < NVAR_ALL; v++) {
+            if (v >= nvar) {
+                memset(&r->ag[s][v], 0, sizeof r->ag[s][v]);
+                r->ag[s][v].rrmse = r->ag[s][v].rmse = r->ag[s][v].rho = NAN;
+                r->ag[s][v].rrmse_offset_removed = NAN;
+                continue;
+            }
             st = gp_agreement_compute(r->pred[s][v], c->meas[s][v], NS,
                                       &r->ag[s][v]);
             if (st != GP_OK) {
                 vd_errorf(err, VD_ERR_LEN,
                           "%s: gp_agreement_compute (variant %s, %s %s): %s",
-                          c->id, gp_zhao_variant_name(var), SIDE_NAME[s],
+                          c->id, row_name(row), SIDE_NAME[s],
                           VARS[v].title, gp_strerror(st));
                 return -1;
             }
             if (r->ag[s][v].n != NS)
                 fprintf(stderr, "validate: warning: %s %s %s %s: %zu of %d "
-                        "pairs finite\n", c->id, gp_zhao_variant_name(var),
+                        "pairs finite\n", c->id, row_name(row),
                         SIDE_NAME[s], VARS[v].title, r->ag[s][v].n, NS);
             /* Diagnostic: the circular delay of the prediction (in % of the
              * cycle) that best correlates with the measurement. */
@@ -729,10 +780,6 @@ static summary summarize_ds(const condition *c, size_t nc, size_t var, size_t v,
     return s;
 }
 
-static summary summarize(const condition *c, size_t nc, size_t var, size_t v)
-{
-    return summarize_ds(c, nc, var, v, DS_COUNT);
-}
 
 static size_t count_ds(const condition *c, size_t nc, dataset_kind ds)
 {
@@ -761,7 +808,7 @@ static void describe_conditions(char *buf, size_t len, const condition *c,
         snprintf(buf + used, len - used, ")");
 }
 
-static void print_summary(const condition *c, size_t nc, gp_zhao_variant def)
+static void print_summary(const condition *c, size_t nc, size_t def)
 {
     char what[160];
     describe_conditions(what, sizeof what, c, nc);
@@ -780,9 +827,9 @@ static void print_summary(const condition *c, size_t nc, gp_zhao_variant def)
                    DATASET_NAME[d], n == 1 ? "" : "s");
         printf("mean rRMSE %% / rRMSE offset removed %% / rho (paper: rRMSE %% rho)\n");
         printf("%-27s %14s", "variable", "paper rRMSE rho");
-        for (size_t var = 0; var < NVARIANT; var++) {
+        for (size_t var = 0; var < NMODEL; var++) {
             char h[64];
-            snprintf(h, sizeof h, "%s%s", gp_zhao_variant_name((gp_zhao_variant)var),
+            snprintf(h, sizeof h, "%s%s", row_name(var),
                      var == (size_t)def ? " (default)" : "");
             printf("  %23s", h);
         }
@@ -790,7 +837,7 @@ static void print_summary(const condition *c, size_t nc, gp_zhao_variant def)
         for (size_t v = 0; v < NVAR; v++) {
             printf("%-27s %6.2f  %5.2f", VARS[v].title, VARS[v].paper_rrmse_pct,
                    VARS[v].paper_rho);
-            for (size_t var = 0; var < NVARIANT; var++) {
+            for (size_t var = 0; var < NMODEL; var++) {
                 summary s = summarize_ds(c, nc, var, v, only);
                 printf("  %6.1f / %6.1f / %5.2f", 100.0 * s.rrmse,
                        100.0 * s.rrmse_off, s.rho);
@@ -800,28 +847,97 @@ static void print_summary(const condition *c, size_t nc, gp_zhao_variant def)
     }
     printf("model checks (fractions of the measured range): max |right(own "
            "cycle) - left| over samples 0..99; max |sample 100 - sample 0|\n");
-    for (size_t var = 0; var < NVARIANT; var++)
+    for (size_t var = 0; var < NMODEL; var++)
         for (size_t i = 0; i < nc; i++) {
             const variant_run *r = &c[i].run[var];
             char a[32], b[32];
             fmt_check(a, sizeof a, r->asymmetry);
             fmt_check(b, sizeof b, r->closure);
             printf("  %-9s %-22s symmetry %-7s closure %-7s%s%s\n",
-                   gp_zhao_variant_name((gp_zhao_variant)var), c[i].id, a, b,
+                   row_name(var), c[i].id, a, b,
                    r->closure >= 1e-9 ? " worst: " : "",
                    r->closure >= 1e-9 ? VARS[r->closure_var].title : "");
         }
     printf("total GRF cycle means [BW] vertical, AP: measured");
-    for (size_t var = 0; var < NVARIANT; var++)
-        printf(" | %s", gp_zhao_variant_name((gp_zhao_variant)var));
+    for (size_t var = 0; var < NMODEL; var++)
+        printf(" | %s", row_name(var));
     printf("\n");
     for (size_t i = 0; i < nc; i++) {
         printf("  %-22s %6.3f %7.4f", c[i].id, c[i].meas_mean_v_bw,
                c[i].meas_mean_ap_bw);
-        for (size_t var = 0; var < NVARIANT; var++)
+        for (size_t var = 0; var < NMODEL; var++)
             printf(" | %6.3f %7.4f", c[i].run[var].mean_v_bw,
                    c[i].run[var].mean_ap_bw);
         printf("\n");
+    }
+}
+
+/* ---- against the normative mean ------------------------------------------ */
+
+/** Share of the measured samples (both sides, every finite one) of data set
+ *  `only` that lie inside row `row`'s band of variable v; NaN without band. */
+static double band_coverage(const condition *c, size_t nc, size_t row, size_t v,
+                            dataset_kind only)
+{
+    double in = 0.0, n = 0.0;
+    for (size_t i = 0; i < nc; i++) {
+        const variant_run *r = &c[i].run[row];
+        if (c[i].ds != only || !r->has_band)
+            continue;
+        for (size_t s = 0; s < NSIDE; s++)
+            for (size_t k = 0; k < NS; k++) {
+                const double m = c[i].meas[s][v][k];
+                if (!isfinite(m) || !isfinite(r->lo[s][v][k]))
+                    continue;
+                n += 1.0;
+                in += m >= r->lo[s][v][k] && m <= r->hi[s][v][k];
+            }
+    }
+    return n > 0.0 ? in / n : (double)NAN;
+}
+
+/** The rows that every model is judged by: per variable, rRMSE (hip angle
+ *  with the mean offset removed: labs define the pelvis differently) and
+ *  rho of each model, leave-one-subject-out on WBDS (the mean and the
+ *  reference model fitted without the subject) or across labs (fitted on
+ *  all WBDS, tested on OpenSim's subject), and the reference bands'
+ *  coverage. */
+static void md_baseline_tables(FILE *f, const condition *c, size_t nc, size_t def)
+{
+    static const size_t order[NMODEL] = {ROW_MEAN, ROW_REF, GP_ZHAO_ROLLOVER, GP_ZHAO_PENDULUM,
+                                         GP_ZHAO_LITERAL};
+    for (int d = 0; d < DS_COUNT; d++) {
+        const dataset_kind only = (dataset_kind)d;
+        if (count_ds(c, nc, only) == 0)
+            continue;
+        fprintf(f, "%s, rRMSE %% / ρ (%s):\n\n",
+                only == DS_FUKUCHI ? "**Leave one subject out**: each WBDS condition predicted "
+                                     "by models fitted on the other subjects' conditions"
+                                   : "**Across labs**: OpenSim's subject01 predicted by models "
+                                     "fitted on every WBDS condition",
+                only == DS_FUKUCHI ? "mean over the conditions and both sides" : "both sides");
+        fprintf(f, "| variable |");
+        for (size_t j = 0; j < NMODEL; j++)
+            fprintf(f, " %s%s%s |", order[j] < NVARIANT ? "zhao2026 " : "", row_name(order[j]),
+                    order[j] == def ? " (default)" : "");
+        fprintf(f, " %s band coverage (nominal %.0f %%) |\n|---|", row_name(ROW_REF),
+                100.0 * GP_REF_BAND_LEVEL);
+        for (size_t j = 0; j <= NMODEL; j++)
+            fprintf(f, "---:|");
+        fprintf(f, "\n");
+        for (size_t v = 0; v < NVAR_ALL; v++) {
+            fprintf(f, "| %s%s |", VARS[v].title, v == 0 ? " (offset removed)" : "");
+            for (size_t j = 0; j < NMODEL; j++) {
+                const summary sm = summarize_ds(c, nc, order[j], v, only);
+                const double e = v == 0 ? sm.rrmse_off : sm.rrmse;
+                if (isfinite(e))
+                    fprintf(f, " %.1f / %.2f |", 100.0 * e, sm.rho);
+                else
+                    fprintf(f, " — |");
+            }
+            fprintf(f, " %.0f %% |\n", 100.0 * band_coverage(c, nc, ROW_REF, v, only));
+        }
+        fprintf(f, "\n");
     }
 }
 
@@ -831,7 +947,7 @@ static void print_summary(const condition *c, size_t nc, gp_zhao_variant def)
 #define README_END "<!-- validation-summary:end -->"
 
 static int write_readme_block(const char *path, const condition *c, size_t nc,
-                              gp_zhao_variant def, char *err)
+                              size_t def, char *err)
 {
     FILE *f = fopen(path, "rb");
     if (f == NULL) {
@@ -876,34 +992,16 @@ static int write_readme_block(const char *path, const condition *c, size_t nc,
     char what[160];
     describe_conditions(what, sizeof what, c, nc);
     fprintf(o, "%s\n", README_BEGIN);
-    fprintf(o, "Mean over %s of treadmill walking x 2 sides (`docs/validation.md`, "
-               "which also gives each data set on its own); %s %s.\n\n",
-            what, GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION);
-    fprintf(o, "| variable | paper (Zhao 2026) rRMSE / rho |");
-    for (size_t var = 0; var < NVARIANT; var++)
-        fprintf(o, " %s%s rRMSE / rho |", gp_zhao_variant_name((gp_zhao_variant)var),
-                var == (size_t)def ? " (default)" : "");
-    fprintf(o, "\n|---|---|");
-    for (size_t var = 0; var < NVARIANT; var++)
-        fprintf(o, "---|");
-    fprintf(o, "\n");
-    for (size_t v = 0; v < NVAR; v++) {
-        fprintf(o, "| %s | %.1f %% / %.2f |", VARS[v].title, VARS[v].paper_rrmse_pct,
-                VARS[v].paper_rho);
-        for (size_t var = 0; var < NVARIANT; var++) {
-            const summary sm = summarize(c, nc, var, v);
-            fprintf(o, " %.1f %% / %.2f |", 100.0 * sm.rrmse, sm.rho);
-        }
-        fprintf(o, "\n");
-    }
-    fprintf(o, "\nHip angle rRMSE with the mean offset removed (model: thigh from vertical; lab: thigh "
-               "from pelvis): ");
-    for (size_t var = 0; var < NVARIANT; var++) {
-        if (var != (size_t)def)
-            continue;
-        const summary sm = summarize(c, nc, var, 0);
-        fprintf(o, "%.1f %% (%s).\n", 100.0 * sm.rrmse_off, gp_zhao_variant_name((gp_zhao_variant)var));
-    }
+    fprintf(o, "Every model against the normative mean (the clinic's alternative: the mean "
+               "curve of other healthy subjects, per kg), on %s of treadmill walking; "
+               "%s %s, %s %s. Details and each condition: `docs/validation.md`.\n\n",
+            what, GP_REFERENCE_MODEL_NAME, GP_REFERENCE_MODEL_VERSION, GP_ZHAO_MODEL_NAME,
+            GP_ZHAO_MODEL_VERSION);
+    md_baseline_tables(o, c, nc, def);
+    fprintf(o, "The paper's own figures (Zhao 2026, Tables 2-4, its 4 test subjects), rRMSE %% / ρ:");
+    for (size_t v = 0; v < NVAR; v++)
+        fprintf(o, " %s %.1f / %.2f%s", VARS[v].title, VARS[v].paper_rrmse_pct, VARS[v].paper_rho,
+                v + 1 < NVAR ? ";" : ".\n");
     fputs(e, o);
     free(text);
     if (fclose(o) != 0 || rename(tmp, path) != 0) {
@@ -916,15 +1014,15 @@ static int write_readme_block(const char *path, const condition *c, size_t nc,
 /* ---- figures ------------------------------------------------------------- */
 
 static const char *const VARIANT_COLOR[] = {"#1f5fbf", "#d2452b", "#2a9d4b",
-                                            "#8e44ad"};
+                                            "#8e44ad", "#e08a00"};
 
-static svg_style variant_style(size_t var, gp_zhao_variant def)
+static svg_style variant_style(size_t var, size_t def)
 {
     svg_style s;
     static char labels[8][96];
     size_t slot = var < 8 ? var : 7;
     snprintf(labels[slot], sizeof labels[slot], "predicted, %s%s",
-             gp_zhao_variant_name((gp_zhao_variant)var),
+             row_name(var),
              var == (size_t)def ? " (default)" : "");
     s.color = VARIANT_COLOR[var % (sizeof VARIANT_COLOR / sizeof *VARIANT_COLOR)];
     s.dash = var == (size_t)def ? SVG_DASHED : SVG_DOTTED;
@@ -951,13 +1049,13 @@ static void span_of(const double *y, double *lo, double *hi)
         }
 }
 
-static int write_figure(const condition *c, const char *path, gp_zhao_variant def,
+static int write_figure(const condition *c, const char *path, size_t def,
                         char *err)
 {
     static double x[NS];
     svg_panel panels[NVAR];
-    svg_series series[NVAR][2 + GP_ZHAO_VARIANT_COUNT];
-    svg_style legend[2 + GP_ZHAO_VARIANT_COUNT];
+    svg_series series[NVAR][2 + NMODEL];
+    svg_style legend[2 + NMODEL];
     char titles[NVAR][96], ylabels[NVAR][64];
     const svg_style meas_l = {"#000000", SVG_SOLID, 1.6,
                               "measured, left side (left cycle)"};
@@ -974,7 +1072,7 @@ static int write_figure(const condition *c, const char *path, gp_zhao_variant de
         x[k] = (double)k;
     legend[0] = meas_l;
     legend[1] = meas_r;
-    for (size_t var = 0; var < NVARIANT; var++)
+    for (size_t var = 0; var < NMODEL; var++)
         legend[2 + var] = variant_style(var, def);
     for (size_t v = 0; v < NVAR; v++) {
         ns = 0;
@@ -988,7 +1086,7 @@ static int write_figure(const condition *c, const char *path, gp_zhao_variant de
         series[v][ns++] = (svg_series){x, c->meas[1][v], NS, meas_r, 0};
         series[v][ns++] = (svg_series){x, c->meas[0][v], NS, meas_l, 0};
         /* draw the default last, on top */
-        for (size_t var = 0; var < NVARIANT; var++)
+        for (size_t var = 0; var < NMODEL; var++)
             if (var != (size_t)def) {
                 double vlo = lo, vhi = hi;
                 span_of(c->run[var].pred[0][v], &vlo, &vhi);
@@ -1021,7 +1119,7 @@ static int write_figure(const condition *c, const char *path, gp_zhao_variant de
                  c->subject_s, c->cond, c->leg_m, c->mass_kg, c->cadence_spm,
                  c->cadence_sps);
     svg_figure fig = {title, subtitle, panels, NVAR, 2, legend,
-                      2 + NVARIANT,
+                      2 + NMODEL,
                       clipped ? NOTE_CLIPPED : NOTE};
     return svg_write_figure(path, &fig, err, VD_ERR_LEN);
 }
@@ -1056,24 +1154,24 @@ static const char *meta_string(const dataset *d, const char *key)
 /** One summary table: rows = variables, per variant RMSE, rRMSE, rRMSE
  *  offset removed and ρ, over the conditions of `only` (DS_COUNT: all). */
 static void md_summary_table(FILE *f, const condition *c, size_t nc,
-                             gp_zhao_variant def, dataset_kind only)
+                             size_t def, dataset_kind only)
 {
     fprintf(f, "| variable | paper rRMSE %% | paper ρ |");
-    for (size_t var = 0; var < NVARIANT; var++) {
-        const char *n = gp_zhao_variant_name((gp_zhao_variant)var);
+    for (size_t var = 0; var < NMODEL; var++) {
+        const char *n = row_name(var);
         const char *d = var == (size_t)def ? " (default)" : "";
         fprintf(f, " %s%s RMSE | %s%s rRMSE %% | %s%s rRMSE offset removed %% "
                    "| %s%s ρ |",
                 n, d, n, d, n, d, n, d);
     }
     fprintf(f, "\n|---|---:|---:|");
-    for (size_t var = 0; var < NVARIANT; var++)
+    for (size_t var = 0; var < NMODEL; var++)
         fprintf(f, "---:|---:|---:|---:|");
     fprintf(f, "\n");
     for (size_t v = 0; v < NVAR; v++) {
         fprintf(f, "| %s [%s] | %.2f | %.2f |", VARS[v].title, VARS[v].unit,
                 VARS[v].paper_rrmse_pct, VARS[v].paper_rho);
-        for (size_t var = 0; var < NVARIANT; var++) {
+        for (size_t var = 0; var < NMODEL; var++) {
             summary s = summarize_ds(c, nc, var, v, only);
             fprintf(f, " %.3f | %.1f | %.1f | %.2f |", s.rmse, 100.0 * s.rrmse,
                     100.0 * s.rrmse_off, s.rho);
@@ -1083,7 +1181,7 @@ static void md_summary_table(FILE *f, const condition *c, size_t nc,
 }
 
 static int write_md(const char *path, const condition *c, size_t nc,
-                    const dataset *ds, gp_zhao_variant def, char *err)
+                    const dataset *ds, size_t def, char *err)
 {
     char tmp[4096];
     if ((size_t)snprintf(tmp, sizeof tmp, "%s.tmp", path) >= sizeof tmp) {
@@ -1112,7 +1210,13 @@ static int write_md(const char *path, const condition *c, size_t nc,
                "`gp_zhao_options_default()` except `samples` = %d: double "
                "support %.2f of the cycle, default variant `%s`.\n",
             GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, NS,
-            opt.double_support_fraction, gp_zhao_variant_name(def));
+            opt.double_support_fraction, gp_zhao_variant_name(opt.variant));
+    fprintf(f, "- Models also: `%s` version `%s` (the data-driven reference, "
+               "docs/reference.md), and the normative mean (the plain mean per kg of the "
+               "training conditions, with the same bands) it is judged against; both refitted "
+               "for every left-out subject, so no condition is predicted from itself. Their "
+               "rows, the default and why: the first section below.\n",
+            GP_REFERENCE_MODEL_NAME, GP_REFERENCE_MODEL_VERSION);
     fprintf(f, "- Conditions: %s%s.\n", what,
             ds[DS_FUKUCHI].present && ds[DS_OPENSIM].present
                 ? ", from two independent labs" : "");
@@ -1141,6 +1245,14 @@ static int write_md(const char *path, const condition *c, size_t nc,
         fprintf(f, "%s.\n", ds[d].extra_files);
     }
     fprintf(f, "\n");
+    fprintf(f, "## Against the normative mean\n\n"
+               "A clinic already has normative curves: the mean of healthy people, per "
+               "kilogram. Every model is judged against that mean, per variable, on subjects "
+               "it was not fitted to and on another lab's subject. The default model is `%s`. "
+               "Band coverage is the share of the left-out measured samples inside the "
+               "reference model's pointwise %.0f %% prediction band.\n\n",
+            row_name(def), 100.0 * GP_REF_BAND_LEVEL);
+    md_baseline_tables(f, c, nc, def);
 
     fprintf(f, "## Method\n\n");
     fprintf(f,
@@ -1283,20 +1395,20 @@ static int write_md(const char *path, const condition *c, size_t nc,
                "`mean_grf_anterior_N` over M g, and a gap says where its phases "
                "do not join.\n\n");
     fprintf(f, "| condition | measured vertical [BW] | measured AP [BW] |");
-    for (size_t var = 0; var < NVARIANT; var++)
+    for (size_t var = 0; var < NMODEL; var++)
         fprintf(f, " %s%s vertical [BW] | %s%s AP [BW] |",
-                gp_zhao_variant_name((gp_zhao_variant)var),
+                row_name(var),
                 var == (size_t)def ? " (default)" : "",
-                gp_zhao_variant_name((gp_zhao_variant)var),
+                row_name(var),
                 var == (size_t)def ? " (default)" : "");
     fprintf(f, "\n|---|---:|---:|");
-    for (size_t var = 0; var < NVARIANT; var++)
+    for (size_t var = 0; var < NMODEL; var++)
         fprintf(f, "---:|---:|");
     fprintf(f, "\n");
     for (size_t i = 0; i < nc; i++) {
         fprintf(f, "| %s | %.3f | %.4f |", c[i].id, c[i].meas_mean_v_bw,
                 c[i].meas_mean_ap_bw);
-        for (size_t var = 0; var < NVARIANT; var++) {
+        for (size_t var = 0; var < NMODEL; var++) {
             char a[32], b[32];
             fmt_num(a, sizeof a, c[i].run[var].mean_v_bw, 3);
             fmt_num(b, sizeof b, c[i].run[var].mean_ap_bw, 4);
@@ -1316,13 +1428,13 @@ static int write_md(const char *path, const condition *c, size_t nc,
     fprintf(f, "| condition | variant | symmetry | closure | worst closure |\n");
     fprintf(f, "|---|---|---:|---:|---|\n");
     for (size_t i = 0; i < nc; i++)
-        for (size_t var = 0; var < NVARIANT; var++) {
+        for (size_t var = 0; var < NMODEL; var++) {
             const variant_run *r = &c[i].run[var];
             char a[32], b[32];
             fmt_check(a, sizeof a, r->asymmetry);
             fmt_check(b, sizeof b, r->closure);
             fprintf(f, "| %s | %s | %s | %s | %s |\n", c[i].id,
-                    gp_zhao_variant_name((gp_zhao_variant)var), a, b,
+                    row_name(var), a, b,
                     r->closure >= 1e-9 ? VARS[r->closure_var].title : "");
         }
 
@@ -1338,7 +1450,7 @@ static int write_md(const char *path, const condition *c, size_t nc,
         fprintf(f, "|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
         for (size_t i = 0; i < nc; i++)
             for (size_t s = 0; s < NSIDE; s++)
-                for (size_t var = 0; var < NVARIANT; var++) {
+                for (size_t var = 0; var < NMODEL; var++) {
                     const variant_run *r = &c[i].run[var];
                     const gp_agreement *a = &r->ag[s][v];
                     char n_note[32] = "";
@@ -1347,7 +1459,7 @@ static int write_md(const char *path, const condition *c, size_t nc,
                     fprintf(f, "| %s | %s | %s%s | %.3f | %.3f | %.1f | %.1f | "
                                "%.2f%s | %+d | %.2f |\n",
                             c[i].id, SIDE_NAME[s],
-                            gp_zhao_variant_name((gp_zhao_variant)var),
+                            row_name(var),
                             var == (size_t)def ? " (default)" : "", a->rmse,
                             a->mean_difference, 100.0 * a->rrmse,
                             100.0 * a->rrmse_offset_removed, a->rho, n_note,
@@ -1401,9 +1513,9 @@ static int write_dump(const condition *c, const char *dir, char *err)
     for (size_t s = 0; s < NSIDE; s++)
         for (size_t v = 0; v < NVAR; v++) {
             fprintf(f, ",%s_%s_measured", SIDE_NAME[s], VARS[v].column);
-            for (size_t var = 0; var < NVARIANT; var++)
+            for (size_t var = 0; var < NMODEL; var++)
                 fprintf(f, ",%s_%s_%s", SIDE_NAME[s], VARS[v].column,
-                        gp_zhao_variant_name((gp_zhao_variant)var));
+                        row_name(var));
         }
     fprintf(f, "\n");
     for (size_t k = 0; k < NS; k++) {
@@ -1411,7 +1523,7 @@ static int write_dump(const condition *c, const char *dir, char *err)
         for (size_t s = 0; s < NSIDE; s++)
             for (size_t v = 0; v < NVAR; v++) {
                 fprintf(f, ",%.6g", c->meas[s][v][k]);
-                for (size_t var = 0; var < NVARIANT; var++)
+                for (size_t var = 0; var < NMODEL; var++)
                     fprintf(f, ",%.6g", c->run[var].pred[s][v][k]);
             }
         fprintf(f, "\n");
@@ -1448,6 +1560,191 @@ static void folder_name(const char *dir, char *out, size_t len)
     snprintf(out, len, "%.*s", (int)(n - b), dir + b);
 }
 
+/* ---- the reference model: observations, leave-one-subject-out fits ------ */
+
+/** A WBDS condition as an observation for gp_reference_fit (SI per kg). */
+static int to_observation(const condition *c, gp_reference_obs *o, char *err)
+{
+    memset(o, 0, sizeof *o);
+    o->subject = c->subject;
+    o->input = (gp_gait_input){c->leg_m, c->mass_kg, c->cadence_sps};
+    /* N/kg per body weight: the inverse of the one BW conversion */
+    const double n_per_kg_per_bw = 1.0 / gp_force_to_bw(1.0, 1.0);
+    for (size_t s = 0; s < NSIDE; s++)
+        for (size_t v = 0; v < NVAR_ALL; v++)
+            for (size_t k = 0; k < NS; k++) {
+                double x = c->meas[s][v][k];
+                if (!isfinite(x)) {
+                    if (VARS[v].kind != K_FORCE) {
+                        vd_errorf(err, VD_ERR_LEN, "%s: %s %s at %zu %% is not a number",
+                                  c->file[0], SIDE_NAME[s], VARS[v].column, k);
+                        return -1;
+                    }
+                    x = 0.0; /* the foot is in the air */
+                }
+                o->curve[s][v][k] = VARS[v].kind == K_ANGLE    ? gp_deg_to_rad(x)
+                                    : VARS[v].kind == K_MOMENT ? x
+                                                               : x * n_per_kg_per_bw;
+            }
+    return 0;
+}
+
+/** Fit the normative mean and the reference model on every WBDS condition
+ *  of another subject than c[i]'s (all of them for another lab's subject)
+ *  and record both predictions of c[i]. */
+static int run_fitted(condition *c, size_t i, const gp_reference_obs *obs,
+                      size_t nobs, void *storage, size_t bytes, char *err)
+{
+    gp_reference_obs *train = calloc(nobs, sizeof *train);
+    if (train == NULL) {
+        vd_errorf(err, VD_ERR_LEN, "out of memory");
+        return -1;
+    }
+    size_t n = 0;
+    for (size_t j = 0; j < nobs; j++)
+        if (c[i].ds != DS_FUKUCHI || obs[j].subject != c[i].subject)
+            train[n++] = obs[j];
+    static const gp_reference_fit_options how[2] = {
+        {GP_REF_SCALE_PER_KG, 1}, /* ROW_MEAN */
+        {GP_REF_SCALE_HOF, 0},    /* ROW_REF */
+    };
+    int rc = 0;
+    for (size_t m = 0; m < 2 && rc == 0; m++) {
+        gp_reference_coef coef;
+        gp_gait_result res;
+        gp_field_error fe;
+        const gp_gait_input in = {c[i].leg_m, c[i].mass_kg, c[i].cadence_sps};
+        gp_status st = gp_reference_fit(train, n, &how[m], &coef);
+        if (st == GP_OK)
+            st = gp_gait_result_bind(&res, storage, bytes, NS);
+        if (st == GP_OK)
+            st = gp_reference_predict(&coef, &in, NS, &res, &fe);
+        if (st != GP_OK) {
+            vd_errorf(err, VD_ERR_LEN, "%s: %s fitted on %zu conditions: %s", c[i].id,
+                      row_name(ROW_MEAN + m), n, gp_strerror(st));
+            rc = -1;
+        } else {
+            rc = record_run(&c[i], ROW_MEAN + m, &res, err);
+        }
+    }
+    free(train);
+    return rc;
+}
+
+static void put_matrix(FILE *f, const char *name, const double (*x)[GP_REF_KNOTS])
+{
+    fprintf(f, "    .%s = {\n", name);
+    for (size_t s = 0; s < GP_REF_SERIES; s++) {
+        fprintf(f, "        {");
+        for (size_t k = 0; k < GP_REF_KNOTS; k++)
+            fprintf(f, "%s%.17g,", k % 4 == 0 ? "\n            " : " ", x[s][k]);
+        fprintf(f, "},\n");
+    }
+    fprintf(f, "    },\n");
+}
+
+static const gp_reference_fit_options MODEL_FIT = {GP_REF_SCALE_HOF, 0};
+
+/** make fit-reference: fit on every WBDS condition and write the C table. */
+static int write_reference_table(const char *path, const gp_reference_obs *obs, size_t n,
+                                 const dataset *ds, const condition *c, char *err)
+{
+    gp_reference_coef k;
+    gp_status st = gp_reference_fit(obs, n, &MODEL_FIT, &k);
+    if (st != GP_OK) {
+        vd_errorf(err, VD_ERR_LEN, "gp_reference_fit: %s", gp_strerror(st));
+        return -1;
+    }
+    char tmp[4200];
+    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    FILE *f = fopen(tmp, "w");
+    if (f == NULL) {
+        vd_errorf(err, VD_ERR_LEN, "%s: cannot create: %s", tmp, strerror(errno));
+        return -1;
+    }
+    fprintf(f, "/* Generated by `make fit-reference` (tests/validation/validate.c\n"
+               " * --write-reference-table) from the measured files named in the\n"
+               " * provenance below; do not edit. `make test` refits and compares. */\n"
+               "#include <math.h>\n\n#include \"gp_reference.h\"\n\n"
+               "static const gp_reference_coef table = {\n");
+    fprintf(f, "    .scaling = %s,\n", k.scaling == GP_REF_SCALE_HOF ? "GP_REF_SCALE_HOF"
+                                                                    : "GP_REF_SCALE_PER_KG");
+    fprintf(f, "    .observations = %zu,\n    .subjects = %zu,\n", k.observations, k.subjects);
+    fprintf(f, "    .x_mean = %.17g,\n    .x_min = %.17g,\n    .x_max = %.17g,\n", k.x_mean,
+            k.x_min, k.x_max);
+    fprintf(f, "    .lambda = {");
+    for (size_t s = 0; s < GP_REF_SERIES; s++)
+        if (isinf(k.lambda[s]))
+            fprintf(f, "%sINFINITY", s ? ", " : "");
+        else
+            fprintf(f, "%s%.17g", s ? ", " : "", k.lambda[s]);
+    fprintf(f, "},\n");
+    put_matrix(f, "mean", (const double (*)[GP_REF_KNOTS])k.mean);
+    put_matrix(f, "slope", (const double (*)[GP_REF_KNOTS])k.slope);
+    put_matrix(f, "resid_sd", (const double (*)[GP_REF_KNOTS])k.resid_sd);
+    fprintf(f, "    .band_multiplier = %.17g,\n};\n\n", k.band_multiplier);
+    fprintf(f, "const gp_reference_coef *gp_reference_builtin(void)\n{\n    return &table;\n}\n\n");
+    fprintf(f, "const char *gp_reference_builtin_provenance(void)\n{\n    return \"Fitted on %zu "
+               "conditions of %zu subjects of Fukuchi CA, Fukuchi RK, Duarte M (2018), "
+               "PeerJ 6:e4640, doi:10.6084/m9.figshare.5722711, CC BY 4.0: meta.json "
+               "%016llx",
+            k.observations, k.subjects, (unsigned long long)ds[DS_FUKUCHI].meta_fnv);
+    for (size_t i = 0; i < n; i++)
+        fprintf(f, ", %s %016llx", c[i].file[0], (unsigned long long)c[i].fnv[0]);
+    fprintf(f, "\";\n}\n");
+    if (fclose(f) != 0 || rename(tmp, path) != 0) {
+        vd_errorf(err, VD_ERR_LEN, "%s: cannot write", path);
+        return -1;
+    }
+    printf("wrote %s: %zu conditions of %zu subjects\n", path, k.observations, k.subjects);
+    return 0;
+}
+
+/* Agreement of two fitted values: the table prints 17 significant digits,
+ * which read back exactly, so only a different floating-point evaluation
+ * (another compiler or libm) can move a value; 1e-12 relative allows that
+ * and nothing else (a change of data or method moves values by far more). */
+static int same_value(double a, double b)
+{
+    if (isinf(a) || isinf(b))
+        return a == b;
+    return fabs(a - b) <= 1e-12 * fmax(1.0, fmax(fabs(a), fabs(b)));
+}
+
+/** make test: refit and compare with the compiled-in table. */
+static int check_reference_table(const gp_reference_obs *obs, size_t n, char *err)
+{
+    gp_reference_coef k;
+    const gp_reference_coef *b = gp_reference_builtin();
+    gp_status st = gp_reference_fit(obs, n, &MODEL_FIT, &k);
+    if (st != GP_OK) {
+        vd_errorf(err, VD_ERR_LEN, "gp_reference_fit: %s", gp_strerror(st));
+        return -1;
+    }
+    size_t bad = 0;
+    for (size_t m = 0; m < 3; m++) {
+        const double *xa = m == 0 ? &k.mean[0][0] : m == 1 ? &k.slope[0][0] : &k.resid_sd[0][0];
+        const double *xb = m == 0 ? &b->mean[0][0] : m == 1 ? &b->slope[0][0] : &b->resid_sd[0][0];
+        for (size_t j = 0; j < GP_REF_SERIES * GP_REF_KNOTS; j++)
+            bad += (size_t)!same_value(xa[j], xb[j]);
+    }
+    for (size_t s = 0; s < GP_REF_SERIES; s++)
+        bad += (size_t)!same_value(k.lambda[s], b->lambda[s]);
+    bad += (size_t)(!same_value(k.x_mean, b->x_mean) + !same_value(k.x_min, b->x_min) +
+                    !same_value(k.x_max, b->x_max) +
+                    !same_value(k.band_multiplier, b->band_multiplier));
+    bad += (size_t)(k.observations != b->observations || k.subjects != b->subjects ||
+                    k.scaling != b->scaling);
+    if (bad != 0) {
+        vd_errorf(err, VD_ERR_LEN, "core/reference/reference_table.c differs from a refit "
+                  "of the data in %zu values: run make fit-reference", bad);
+        return -1;
+    }
+    printf("reference table: matches a refit of %zu conditions (%zu subjects)\n", n,
+           k.subjects);
+    return 0;
+}
+
 static void usage(void)
 {
     fprintf(stderr, "usage: validate --data DIR [--data-opensim DIR] --out DIR "
@@ -1459,14 +1756,19 @@ static void usage(void)
                     "  as one more condition;\n"
                     "  --dump also writes <condition>_compared.csv (measured "
                     "and predicted, each side in its own cycle);\n"
-                    "  --readme rewrites the README's generated summary block\n");
+                    "  --readme rewrites the README's generated summary block;\n"
+                    "  --write-reference-table FILE fits the reference model on the\n"
+                    "  --data conditions and writes its C table (make fit-reference);\n"
+                    "  --check-reference-table refits and compares with the\n"
+                    "  compiled-in table (exit 1 if they differ)\n");
     exit(2);
 }
 
 int main(int argc, char **argv)
 {
     const char *data = NULL, *out = NULL, *dump = NULL, *readme = NULL;
-    const char *data_opensim = NULL;
+    const char *data_opensim = NULL, *table_out = NULL;
+    int check_table = 0;
     char err[VD_ERR_LEN] = "";
     char path[4096];
     for (int i = 1; i < argc; i++) {
@@ -1480,11 +1782,17 @@ int main(int argc, char **argv)
             dump = argv[++i];
         else if (strcmp(argv[i], "--readme") == 0 && i + 1 < argc)
             readme = argv[++i];
+        else if (strcmp(argv[i], "--write-reference-table") == 0 && i + 1 < argc)
+            table_out = argv[++i];
+        else if (strcmp(argv[i], "--check-reference-table") == 0)
+            check_table = 1;
         else
             usage();
     }
-    if (data == NULL || out == NULL)
+    if (data == NULL || (out == NULL && table_out == NULL && !check_table))
         usage();
+    if (out == NULL)
+        out = ".";
     if (strlen(data) > 3000 || strlen(out) > 3000 ||
         (dump != NULL && strlen(dump) > 3000) ||
         (data_opensim != NULL && strlen(data_opensim) > 3000))
@@ -1533,13 +1841,11 @@ int main(int argc, char **argv)
             snprintf(c[i].crosscheck, sizeof c[i].crosscheck, "not cross-checked");
     }
 
-    size_t bytes = gp_zhao_result_bytes(NS);
+    size_t bytes = gp_gait_result_bytes(NS);
     void *storage = malloc(bytes);
     if (storage == NULL)
         die("out of memory");
-    gp_zhao_variant def = gp_zhao_options_default().variant;
-    if ((size_t)def >= NVARIANT)
-        die("gp_zhao_options_default() returns an unknown variant");
+    const size_t def = ROW_REF; /* the default model: docs/reference.md */
     for (size_t var = 0; var < NVARIANT; var++)
         if (gp_zhao_variant_name((gp_zhao_variant)var) == NULL) {
             snprintf(err, sizeof err, "gp_zhao_variant_name(%zu) is NULL", var);
@@ -1553,6 +1859,28 @@ int main(int argc, char **argv)
             if (run_variant(&c[i], (gp_zhao_variant)var, storage, bytes, err) != 0)
                 die(err);
     }
+    gp_reference_obs *obs = calloc(nfk, sizeof *obs);
+    if (obs == NULL)
+        die("out of memory");
+    for (size_t i = 0; i < nfk; i++)
+        if (to_observation(&c[i], &obs[i], err) != 0)
+            die(err);
+    if (table_out != NULL || check_table) {
+        int rc = table_out != NULL ? write_reference_table(table_out, obs, nfk, ds, c, err)
+                                   : check_reference_table(obs, nfk, err);
+        if (rc != 0)
+            die(err);
+        free(obs);
+        free(storage);
+        free(c);
+        for (int d = 0; d < DS_COUNT; d++)
+            vd_json_free(&ds[d].meta);
+        return 0;
+    }
+    for (size_t i = 0; i < nc; i++)
+        if (run_fitted(c, i, obs, nfk, storage, bytes, err) != 0)
+            die(err);
+    free(obs);
     free(storage);
 
     if (make_dir(out, err) != 0)
