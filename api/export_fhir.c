@@ -188,7 +188,8 @@ void gp_export_render_fhir(gp_strbuf *b, const gp_api_request *req, const gp_exp
 {
     const int body_mass = req->normalisation == GP_API_NORM_BODY_MASS;
     const double mass = req->input.body_mass_kg;
-    const char *variant = gp_zhao_variant_name(req->options.variant);
+    const gp_model *m = gp_model_get(req->model);
+    const char *variant = m->takes_zhao_options ? gp_zhao_variant_name(req->options.variant) : "-";
     if (variant == NULL)
         variant = "unknown";
     const char *issued = ex->issued[0] != '\0' ? ex->issued : "1970-01-01T00:00:00Z";
@@ -239,7 +240,7 @@ void gp_export_render_fhir(gp_strbuf *b, const gp_api_request *req, const gp_exp
              "heel strike (0 %%) to the next (100 %%); double support %.3g %% of the cycle "
              "each; right toe-off at %.3g %%, right heel strike at %.3g %%, left toe-off at "
              "%.3g %% of the cycle.",
-             GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, variant, req->leg_length_sent,
+             m->name, m->version, variant, req->leg_length_sent,
              length_unit_name(req->leg_length_unit), req->body_mass_sent,
              req->mass_unit == GP_API_MASS_LB ? "lb" : "kg", req->cadence_sent,
              req->cadence_unit == GP_API_CAD_STEPS_PER_MIN ? "steps/min" : "strides/s",
@@ -267,7 +268,7 @@ void gp_export_render_fhir(gp_strbuf *b, const gp_api_request *req, const gp_exp
     char method[160];
     snprintf(method, sizeof method,
              "Predicted by %s %s (variant %s) from leg length, body mass and cadence",
-             GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, variant);
+             m->name, m->version, variant);
     for (int i = 0; i < N_SERIES && !b->failed; i++) {
         series s = series_at(r, i);
         const char *unit, *code;

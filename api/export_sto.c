@@ -32,14 +32,15 @@ void gp_export_render_sto(gp_strbuf *b, const gp_api_request *req, const gp_zhao
 {
     const int body_mass = req->normalisation == GP_API_NORM_BODY_MASS;
     const double mass = req->input.body_mass_kg;
-    const char *variant = gp_zhao_variant_name(req->options.variant);
+    const gp_model *m = gp_model_get(req->model);
+    const char *variant = m->takes_zhao_options ? gp_zhao_variant_name(req->options.variant) : "-";
 
-    gp_strbuf_put(b, "gaitpredict_" GP_ZHAO_MODEL_NAME "\n");
+    gp_strbuf_printf(b, "gaitpredict_%s\n", m->name);
     gp_strbuf_put(b, "version=1\n");
     gp_strbuf_printf(b, "nRows=%zu\n", r->samples);
     gp_strbuf_printf(b, "nColumns=%d\n", STO_COLUMNS);
     gp_strbuf_put(b, "inDegrees=yes\n");
-    gp_strbuf_printf(b, "model=%s %s %s\n", GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION,
+    gp_strbuf_printf(b, "model=%s %s %s\n", m->name, m->version,
                    variant != NULL ? variant : "unknown");
     gp_strbuf_printf(b, "units=time s; angles deg; moments %s; forces %s\n",
                    body_mass ? "N*m/kg" : "N*m", body_mass ? "%BW" : "N");

@@ -62,7 +62,7 @@ enum conv { C_NONE, C_ANGLE, C_MOMENT, C_FORCE };
 static const struct side_def {
     const char *base;
     enum conv conv;
-} SIDE[GP_ZHAO_SIDE_SERIES] = {
+} SIDE[GP_GAIT_SIDE_SERIES] = {
     {"hip_flexion", C_ANGLE},
     {"knee_flexion", C_ANGLE},
     {"hip_extensor_moment", C_MOMENT},
@@ -70,7 +70,19 @@ static const struct side_def {
     {"ankle_plantarflexor_moment", C_MOMENT},
     {"grf_vertical", C_FORCE},
     {"grf_anterior", C_FORCE},
+    {"ankle_dorsiflexion", C_ANGLE},
 };
+
+/** Series of a side this result carries (the ankle only where predicted). */
+static int side_count(const gp_zhao_result *r)
+{
+    return r->has_ankle ? GP_GAIT_SIDE_SERIES : GP_ZHAO_SIDE_SERIES;
+}
+
+static const gp_model *model_of(const gp_api_request *req)
+{
+    return gp_model_get(req->model);
+}
 
 static const double *side_series(const gp_zhao_side *s, int i)
 {
@@ -149,14 +161,20 @@ static void json_array(gp_strbuf *b, const double *v, size_t n, enum conv c,
     b->len = (size_t)(p - b->p);
 }
 
-static void json_side(gp_strbuf *b, const gp_zhao_side *s, size_t n, gp_api_normalisation norm,
-                      double mass)
+static void json_side(gp_strbuf *b, const gp_zhao_result *r, const gp_zhao_side *s, size_t n,
+                      gp_api_normalisation norm, double mass)
 {
     gp_strbuf_put(b, "{");
-    for (int i = 0; i < GP_ZHAO_SIDE_SERIES; i++) {
-        gp_strbuf_printf(b, "%s\"%s_%s\":", i ? "," : "", SIDE[i].base,
-                  conv_suffix(SIDE[i].conv, norm));
+    for (int i = 0; i < side_count(r); i++) {
+        const char *u = conv_suffix(SIDE[i].conv, norm);
+        gp_strbuf_printf(b, "%s\"%s_%s\":", i ? "," : "", SIDE[i].base, u);
         json_array(b, side_series(s, i), n, SIDE[i].conv, norm, mass);
+        if (r->band_level > 0.0) { /* the band beside its series */
+            gp_strbuf_printf(b, ",\"%s_%s_lower\":", SIDE[i].base, u);
+            json_array(b, s->lower[i], n, SIDE[i].conv, norm, mass);
+            gp_strbuf_printf(b, ",\"%s_%s_upper\":", SIDE[i].base, u);
+            json_array(b, s->upper[i], n, SIDE[i].conv, norm, mass);
+        }
     }
     gp_strbuf_put(b, "}");
 }
@@ -170,19 +188,29 @@ static void render_json(gp_strbuf *b, const gp_api_request *req, const gp_zhao_r
 
     gp_strbuf_put(b, CACHED_FALSE);
     gp_strbuf_printf(b, "\"api_version\":\"%s\",", GP_API_VERSION);
-    gp_strbuf_printf(b, "\"model\":{\"name\":\"%s\",\"version\":\"%s\",\"variant\":\"%s\"},",
-              GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION, variant_name(req->options.variant));
+    const gp_model *m = model_of(req);
+    gp_strbuf_printf(b, "\"model\":{\"name\":\"%s\",\"version\":\"%s\",", m->name, m->version);
+    if (m->takes_zhao_options)
+        gp_strbuf_printf(b, "\"variant\":\"%s\",", variant_name(req->options.variant));
+    gp_strbuf_printf(b, "\"summary\":\"%s\",\"band_level\":", m->summary);
+    if (r->band_level > 0.0)
+        sb_num(b, r->band_level, 17);
+    else
+        gp_strbuf_put(b, "null");
+    gp_strbuf_put(b, "},");
     gp_strbuf_put(b, "\"input\":{\"leg_length_m\":");
     sb_num(b, req->input.leg_length_m, 17);
     gp_strbuf_put(b, ",\"body_mass_kg\":");
     sb_num(b, req->input.body_mass_kg, 17);
     gp_strbuf_put(b, ",\"cadence_strides_per_s\":");
     sb_num(b, req->input.cadence_strides_per_s, 17);
-    gp_strbuf_printf(b, "},\"options\":{\"samples\":%zu,\"double_support_fraction\":",
-              req->options.samples);
-    sb_num(b, req->options.double_support_fraction, 17);
-    gp_strbuf_printf(b, ",\"variant\":\"%s\",\"normalisation\":\"%s\"},",
-              variant_name(req->options.variant), norm_name(norm));
+    gp_strbuf_printf(b, "},\"options\":{\"samples\":%zu,", req->options.samples);
+    if (m->takes_zhao_options) {
+        gp_strbuf_put(b, "\"double_support_fraction\":");
+        sb_num(b, req->options.double_support_fraction, 17);
+        gp_strbuf_printf(b, ",\"variant\":\"%s\",", variant_name(req->options.variant));
+    }
+    gp_strbuf_printf(b, "\"model\":\"%s\",\"normalisation\":\"%s\"},", m->name, norm_name(norm));
 
     gp_strbuf_put(b, "\"gait_cycle\":{\"cycle_period_s\":");
     sb_num(b, r->cycle_period_s, SERIES_DIGITS);
@@ -199,7 +227,10 @@ static void render_json(gp_strbuf *b, const gp_api_request *req, const gp_zhao_r
     gp_strbuf_printf(b, ",\"mean_grf_anterior_%s\":", fs);
     sb_num(b, conv_apply(C_FORCE, norm, r->mean_grf_anterior_N, mass), SERIES_DIGITS);
     gp_strbuf_printf(b, ",\"min_stance_grf_vertical_%s\":", fs);
-    sb_num(b, conv_apply(C_FORCE, norm, r->min_stance_grf_vertical_N, mass), SERIES_DIGITS);
+    if (isfinite(r->min_stance_grf_vertical_N))
+        sb_num(b, conv_apply(C_FORCE, norm, r->min_stance_grf_vertical_N, mass), SERIES_DIGITS);
+    else
+        gp_strbuf_put(b, "null"); /* the model has no such check */
     gp_strbuf_put(b, "},");
     /* The model's own plausibility check (gp_zhao_result): the ground can
      * only push. Clients should show this beside the curves. */
@@ -216,7 +247,7 @@ static void render_json(gp_strbuf *b, const gp_api_request *req, const gp_zhao_r
     gp_strbuf_put(b, "],");
 
     gp_strbuf_put(b, "\"units\":{\"cycle_fraction\":\"1\",\"time_s\":\"s\",\"phase\":\"name\"");
-    for (int i = 0; i < GP_ZHAO_SIDE_SERIES; i++)
+    for (int i = 0; i < side_count(r); i++)
         gp_strbuf_printf(b, ",\"%s_%s\":\"%s\"", SIDE[i].base, conv_suffix(SIDE[i].conv, norm),
                   conv_unit(SIDE[i].conv, norm));
     gp_strbuf_printf(b, ",\"grf_total_vertical_%s\":\"%s\",\"grf_total_anterior_%s\":\"%s\"},", fs,
@@ -235,28 +266,52 @@ static void render_json(gp_strbuf *b, const gp_api_request *req, const gp_zhao_r
         gp_strbuf_put(b, "\"");
     }
     gp_strbuf_put(b, "],\"left\":");
-    json_side(b, &r->left, n, norm, mass);
+    json_side(b, r, &r->left, n, norm, mass);
     gp_strbuf_put(b, ",\"right\":");
-    json_side(b, &r->right, n, norm, mass);
-    gp_strbuf_printf(b, ",\"grf_total_vertical_%s\":", fs);
-    json_array(b, r->grf_total_vertical_N, n, C_FORCE, norm, mass);
-    gp_strbuf_printf(b, ",\"grf_total_anterior_%s\":", fs);
-    json_array(b, r->grf_total_anterior_N, n, C_FORCE, norm, mass);
+    json_side(b, r, &r->right, n, norm, mass);
+    for (int t = 0; t < 2; t++) {
+        const char *dir = t ? "anterior" : "vertical";
+        gp_strbuf_printf(b, ",\"grf_total_%s_%s\":", dir, fs);
+        json_array(b, t ? r->grf_total_anterior_N : r->grf_total_vertical_N, n, C_FORCE, norm,
+                   mass);
+        if (r->band_level > 0.0) {
+            gp_strbuf_printf(b, ",\"grf_total_%s_%s_lower\":", dir, fs);
+            json_array(b, r->total_lower[t], n, C_FORCE, norm, mass);
+            gp_strbuf_printf(b, ",\"grf_total_%s_%s_upper\":", dir, fs);
+            json_array(b, r->total_upper[t], n, C_FORCE, norm, mass);
+        }
+    }
     gp_strbuf_put(b, "}}\n");
 }
 
+static void csv_value(gp_strbuf *b, enum conv c, gp_api_normalisation norm, double v,
+                      double mass)
+{
+    gp_strbuf_put(b, ",");
+    sb_num(b, conv_apply(c, norm, v, mass), SERIES_DIGITS);
+}
+
+/* Columns: each series, followed by its band (*_lower, *_upper) where the
+ * model gives one. */
 static void render_csv(gp_strbuf *b, const gp_api_request *req, const gp_zhao_result *r)
 {
     const gp_api_normalisation norm = req->normalisation;
     const double mass = req->input.body_mass_kg;
     const char *fs = conv_suffix(C_FORCE, norm);
+    const int band = r->band_level > 0.0;
+    static const char *const BAND[2] = {"_lower", "_upper"};
 
     gp_strbuf_put(b, "cycle_fraction,time_s,phase");
     for (int side = 0; side < 2; side++)
-        for (int i = 0; i < GP_ZHAO_SIDE_SERIES; i++)
-            gp_strbuf_printf(b, ",%s_%s_%s", side ? "right" : "left", SIDE[i].base,
-                      conv_suffix(SIDE[i].conv, norm));
-    gp_strbuf_printf(b, ",grf_total_vertical_%s,grf_total_anterior_%s\r\n", fs, fs);
+        for (int i = 0; i < side_count(r); i++)
+            for (int q = 0; q < (band ? 3 : 1); q++)
+                gp_strbuf_printf(b, ",%s_%s_%s%s", side ? "right" : "left", SIDE[i].base,
+                                 conv_suffix(SIDE[i].conv, norm), q ? BAND[q - 1] : "");
+    for (int t = 0; t < 2; t++)
+        for (int q = 0; q < (band ? 3 : 1); q++)
+            gp_strbuf_printf(b, ",grf_total_%s_%s%s", t ? "anterior" : "vertical", fs,
+                             q ? BAND[q - 1] : "");
+    gp_strbuf_put(b, "\r\n");
     for (size_t k = 0; k < r->samples && !b->failed; k++) {
         sb_num(b, r->cycle_fraction[k], SERIES_DIGITS);
         gp_strbuf_put(b, ",");
@@ -265,16 +320,22 @@ static void render_csv(gp_strbuf *b, const gp_api_request *req, const gp_zhao_re
         gp_strbuf_put(b, phase_name(r->phase[k]));
         for (int side = 0; side < 2; side++) {
             const gp_zhao_side *s = side ? &r->right : &r->left;
-            for (int i = 0; i < GP_ZHAO_SIDE_SERIES; i++) {
-                gp_strbuf_put(b, ",");
-                sb_num(b, conv_apply(SIDE[i].conv, norm, side_series(s, i)[k], mass),
-                       SERIES_DIGITS);
+            for (int i = 0; i < side_count(r); i++) {
+                csv_value(b, SIDE[i].conv, norm, side_series(s, i)[k], mass);
+                if (band) {
+                    csv_value(b, SIDE[i].conv, norm, s->lower[i][k], mass);
+                    csv_value(b, SIDE[i].conv, norm, s->upper[i][k], mass);
+                }
             }
         }
-        gp_strbuf_put(b, ",");
-        sb_num(b, conv_apply(C_FORCE, norm, r->grf_total_vertical_N[k], mass), SERIES_DIGITS);
-        gp_strbuf_put(b, ",");
-        sb_num(b, conv_apply(C_FORCE, norm, r->grf_total_anterior_N[k], mass), SERIES_DIGITS);
+        for (int t = 0; t < 2; t++) {
+            csv_value(b, C_FORCE, norm, t ? r->grf_total_anterior_N[k] : r->grf_total_vertical_N[k],
+                      mass);
+            if (band) {
+                csv_value(b, C_FORCE, norm, r->total_lower[t][k], mass);
+                csv_value(b, C_FORCE, norm, r->total_upper[t][k], mass);
+            }
+        }
         gp_strbuf_put(b, "\r\n");
     }
 }
@@ -299,7 +360,7 @@ gp_status gp_api_predict_render(const gp_api_request *req, gp_api_renderer fn,
     if (st == GP_OK) {
         gp_field_error fe;
         memset(&fe, 0, sizeof fe);
-        st = gp_zhao_predict(&req->input, &req->options, &r, &fe);
+        st = model_of(req)->predict(&req->input, &req->options, &r, &fe);
     }
     if (st != GP_OK) {
         free(storage);
@@ -370,8 +431,8 @@ gp_status gp_api_cache_key(const gp_api_request *req, gp_api_format format,
                      "gaitpredict/%s;model=%s/%s;leg_length_m=%.17g;body_mass_kg=%.17g;"
                      "cadence_strides_per_s=%.17g;samples=%zu;double_support_fraction=%.17g;"
                      "variant=%s;normalisation=%s;format=%s;series_digits=%d",
-                     GP_API_VERSION, GP_ZHAO_MODEL_NAME,
-                     model_version != NULL ? model_version : GP_ZHAO_MODEL_VERSION,
+                     GP_API_VERSION, gp_model_get(req->model)->name,
+                     model_version != NULL ? model_version : gp_model_get(req->model)->version,
                      req->input.leg_length_m, req->input.body_mass_kg,
                      req->input.cadence_strides_per_s, req->options.samples,
                      req->options.double_support_fraction, variant_name(req->options.variant),

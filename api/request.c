@@ -16,6 +16,7 @@
 #include <jansson.h>
 
 #include "gp_api.h"
+#include "gp_model.h"
 #include "gp_units.h"
 #include "json_body.h"
 
@@ -31,6 +32,7 @@ enum field_id {
     F_DS,
     F_VARIANT,
     F_NORM,
+    F_MODEL,
     F_COUNT
 };
 
@@ -51,6 +53,7 @@ static const struct field_def {
     [F_DS] = {"double_support_fraction", K_NUMBER},
     [F_VARIANT] = {"variant", K_STRING},
     [F_NORM] = {"normalisation", K_STRING},
+    [F_MODEL] = {"model", K_STRING},
 };
 
 /** Fields seen so far (per request, on the caller's stack). */
@@ -60,6 +63,7 @@ struct acc {
     size_t samples;
     gp_zhao_variant variant;
     gp_api_normalisation norm;
+    gp_model_id model;
 };
 
 void gp_api_error_set(gp_api_error *err, int http_status, const char *code,
@@ -90,7 +94,7 @@ static gp_status unknown_field(const char *name, gp_api_error *err)
     gp_api_error_set(err, 422, "unknown_field", name,
                      "unknown field '%.64s'; accepted: leg_length_m | leg_length_cm | "
                      "leg_length_in, body_mass_kg | body_mass_lb, cadence_steps_per_min | cadence_strides_per_s, "
-                     "samples, double_support_fraction, variant, normalisation",
+                     "samples, double_support_fraction, variant, normalisation, model",
                      name);
     return GP_EINVAL;
 }
@@ -136,6 +140,16 @@ static gp_status set_integer(struct acc *a, long long v, gp_api_error *err)
 
 static gp_status set_string(struct acc *a, int id, const char *s, gp_api_error *err)
 {
+    if (id == F_MODEL) {
+        if (gp_model_from_name(s, &a->model) != GP_OK) {
+            char names[128];
+            gp_api_models(names, sizeof names, 0);
+            gp_api_error_set(err, 422, "invalid_value", "model",
+                             "model must be one of: %s (got '%.32s')", names, s);
+            return GP_EVARIANT;
+        }
+        return GP_OK;
+    }
     if (id == F_VARIANT) {
         gp_zhao_variant v;
         if (gp_zhao_variant_from_name(s, &v) != GP_OK) {
@@ -192,8 +206,21 @@ static gp_status acc_finish(const struct acc *a, gp_api_request *out, gp_api_err
     if (!a->seen[F_CAD_SPM] && !a->seen[F_CAD_SPS])
         return missing("cadence_steps_per_min or cadence_strides_per_s", NULL, err);
 
+    /* The options that only zhao2026 takes are refused for the others,
+     * rather than silently ignored. */
+    const gp_model_id model = a->seen[F_MODEL] ? a->model : GP_MODEL_DEFAULT;
+    const gp_model *m = gp_model_get(model);
+    if (!m->takes_zhao_options)
+        for (int id = F_DS; id <= F_VARIANT; id++)
+            if (a->seen[id]) {
+                gp_api_error_set(err, 422, "invalid_value", FIELDS[id].name,
+                                 "%s applies only to model %s (this request's model is %s)",
+                                 FIELDS[id].name, GP_ZHAO_MODEL_NAME, m->name);
+                return GP_EINVAL;
+            }
     gp_api_request r;
     memset(&r, 0, sizeof r);
+    r.model = model;
     r.options = gp_zhao_options_default();
     if (a->seen[F_LEG_CM]) {
         r.leg_length_unit = GP_API_LEN_CM;
@@ -420,6 +447,37 @@ gp_status gp_api_parse_kv(const gp_api_kv *pairs, size_t n, gp_api_request *out,
     return acc_finish(&a, out, err);
 }
 
+void gp_api_models(char *buf, size_t len, int json)
+{
+    size_t used = 0;
+    buf[0] = '\0';
+    if (json)
+        used += (size_t)snprintf(buf, len, "[");
+    for (int i = 0; i < GP_MODEL_COUNT && used < len; i++) {
+        const char *name = gp_model_get((gp_model_id)i)->name;
+        used += (size_t)snprintf(buf + used, len - used, json ? "%s\"%s\"" : "%s%s",
+                                 i ? ", " : "", name);
+    }
+    if (json && used < len)
+        snprintf(buf + used, len - used, "]");
+}
+
+gp_status gp_api_models_json(char *buf, size_t len)
+{
+    size_t used = (size_t)snprintf(buf, len, "[");
+    for (int i = 0; i < GP_MODEL_COUNT && used < len; i++) {
+        const gp_model *m = gp_model_get((gp_model_id)i);
+        used += (size_t)snprintf(buf + used, len - used,
+                                 "%s{\"name\":\"%s\",\"version\":\"%s\",\"default\":%s,"
+                                 "\"summary\":\"%s\"}",
+                                 i ? "," : "", m->name, m->version,
+                                 i == GP_MODEL_DEFAULT ? "true" : "false", m->summary);
+    }
+    if (used < len)
+        used += (size_t)snprintf(buf + used, len - used, "]");
+    return used < len ? GP_OK : GP_ESIZE;
+}
+
 void gp_api_variants(char *buf, size_t len, int json)
 {
     if (buf == NULL || len == 0)
@@ -559,7 +617,12 @@ gp_status gp_api_validate(const gp_api_request *req, gp_api_error *err)
     }
     gp_field_error fe;
     memset(&fe, 0, sizeof fe);
-    gp_status st = gp_zhao_validate(&req->input, &req->options, &fe);
+    const gp_model *m = gp_model_get(req->model);
+    if (m == NULL) {
+        gp_api_error_set(err, 500, "internal", NULL, "internal error: no model %d", (int)req->model);
+        return GP_EINVAL;
+    }
+    gp_status st = m->validate(&req->input, &req->options, &fe);
     if (st == GP_OK) {
         if (req->options.samples > GP_API_SAMPLES_MAX)
             return samples_range_error((double)req->options.samples, err);

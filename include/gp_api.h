@@ -10,7 +10,8 @@
  * Field names carry their units. Inputs: leg_length_m | leg_length_cm |
  * leg_length_in, body_mass_kg | body_mass_lb, cadence_steps_per_min |
  * cadence_strides_per_s. Options:
- * samples, double_support_fraction, variant (gp_zhao_variant_name: e.g.
+ * model (gp_model.h: "reference", the default, or "zhao2026"), samples,
+ * double_support_fraction and variant (zhao2026 only; gp_zhao_variant_name:
  * "rollover", "pendulum", "literal"), normalisation ("none" | "body_mass").
  *
  * Depends on the core (gp_zhao.h, gp_units.h) and jansson, nothing above.
@@ -23,6 +24,7 @@
 #include <stdint.h>
 
 #include "gp_error.h"
+#include "gp_model.h"
 #include "gp_zhao.h"
 
 /** Version of the HTTP/JSON API and of the document layout. */
@@ -55,6 +57,7 @@ typedef enum gp_api_format { GP_API_FORMAT_JSON = 0, GP_API_FORMAT_CSV } gp_api_
 
 /** A parsed request: canonical SI inputs, options, and how they were sent. */
 typedef struct gp_api_request {
+    gp_model_id model;  /**< the "model" field; GP_MODEL_DEFAULT when absent */
     gp_zhao_input input;
     gp_zhao_options options;
     gp_api_normalisation normalisation;
@@ -164,6 +167,13 @@ void gp_api_error_set(gp_api_error *err, int http_status, const char *code,
  * Always NUL-terminates buf (truncating).
  */
 void gp_api_variants(char *buf, size_t len, int json);
+
+/** The model table's names (gp_model.h), as gp_api_variants does. */
+void gp_api_models(char *buf, size_t len, int json);
+
+/** The model table as a JSON array of {name, version, default, summary}
+ *  (GET /v1/version "models"); GP_ESIZE if it did not fit. */
+gp_status gp_api_models_json(char *buf, size_t len);
 
 /**
  * The accepted input ranges in every unit the API takes, as a JSON object

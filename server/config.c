@@ -97,10 +97,11 @@ static void usage(FILE *f)
             "       gaitpredictd keys create --role predict|records|admin [--label TEXT]\n"
             "       gaitpredictd keys list | keys revoke KEY_ID   (API keys; docs/security.md)\n"
             "\n"
-            "The gaitpredict HTTP/JSON daemon (API %s, model %s %s). Every option\n"
+            "The gaitpredict HTTP/JSON daemon (API %s, default model %s %s). Every option\n"
             "can also be set by its environment variable; a flag wins over the\n"
             "environment. Flags take --name VALUE or --name=VALUE.\n\n",
-            GP_API_VERSION, GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION);
+            GP_API_VERSION, gp_model_get(GP_MODEL_DEFAULT)->name,
+            gp_model_get(GP_MODEL_DEFAULT)->version);
     for (size_t i = 0; i < NOPTS; i++)
         fprintf(f, "  --%-22s %s\n  %-24s %s (default %s)\n", OPTS[i].flag, OPTS[i].env, "",
                 OPTS[i].help, OPTS[i].deflt);
@@ -179,7 +180,7 @@ enum gp_config_result gp_config_parse(int argc, char **argv, gp_server_config *c
         .busy_timeout_ms = 2000,
         .connection_timeout_s = 30,
         .log_level = GP_LOG_INFO,
-        .key_model_version = GP_ZHAO_MODEL_VERSION,
+        .key_model_version = NULL, /* each model's own version (gp_model.h) */
         .anonymous = "loopback",
         .rate_limit_per_s = -1,
         .max_conn_per_ip = -1,
@@ -205,8 +206,9 @@ enum gp_config_result gp_config_parse(int argc, char **argv, gp_server_config *c
             return GP_CONFIG_EXIT_OK;
         }
         if (strcmp(a, "--version") == 0) {
-            printf("gaitpredictd %s (api %s, model %s %s)\n", GP_SERVICE_VERSION, GP_API_VERSION,
-                   GP_ZHAO_MODEL_NAME, GP_ZHAO_MODEL_VERSION);
+            printf("gaitpredictd %s (api %s, default model %s %s)\n", GP_SERVICE_VERSION,
+                   GP_API_VERSION, gp_model_get(GP_MODEL_DEFAULT)->name,
+                   gp_model_get(GP_MODEL_DEFAULT)->version);
             return GP_CONFIG_EXIT_OK;
         }
         if (strncmp(a, "--", 2) != 0) {

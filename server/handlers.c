@@ -52,7 +52,10 @@ static enum MHD_Result predict(gp_server *s, gp_req *r, struct MHD_Connection *c
     const char *ctype =
         fmt == GP_API_FORMAT_CSV ? "text/csv; charset=utf-8; header=present" : "application/json";
     char key[512], etag[GP_API_ETAG_LEN];
-    if (gp_api_cache_key(req, fmt, s->cfg->key_model_version, key, sizeof key) != GP_OK)
+    const char *model_version = s->cfg->key_model_version != NULL
+                                    ? s->cfg->key_model_version
+                                    : gp_model_get(req->model)->version;
+    if (gp_api_cache_key(req, fmt, model_version, key, sizeof key) != GP_OK)
         return gp_http_error(r, conn, 500, "internal", "cache key too long");
     gp_api_etag(key, etag, sizeof etag);
 
@@ -108,7 +111,7 @@ static enum MHD_Result predict(gp_server *s, gp_req *r, struct MHD_Connection *c
             gp_log(s, GP_LOG_ERROR, "event=predict_failed %s", e.message);
         return api_error(r, conn, &e);
     }
-    if (gp_db_put(s->db, key, s->cfg->key_model_version, body, len, dberr, sizeof dberr) !=
+    if (gp_db_put(s->db, key, model_version, body, len, dberr, sizeof dberr) !=
         GP_DB_OK) {
         atomic_fetch_add(&s->metrics.cache_errors, 1);
         r->cache = "error";
@@ -200,19 +203,20 @@ static enum MHD_Result h_health(gp_server *s, gp_req *r, struct MHD_Connection *
 static enum MHD_Result h_version(gp_server *s, gp_req *r, struct MHD_Connection *conn)
 {
     (void)s;
-    char variants[160], inputs[1536];
+    char variants[160], inputs[1536], models[1024];
     gp_api_variants(variants, sizeof variants, 1);
+    gp_api_models_json(models, sizeof models);
     if (gp_api_input_ranges_json(inputs, sizeof inputs) != GP_OK)
         return gp_http_error(r, conn, 500, "internal", "input ranges do not fit");
-    char *body = malloc(2048);
+    char *body = malloc(4096);
     if (body == NULL)
         return MHD_NO;
-    int n = snprintf(body, 2048,
+    int n = snprintf(body, 4096,
                      "{\"service\":\"gaitpredictd\",\"version\":\"%s\",\"api_version\":\"%s\","
                      "\"model\":{\"name\":\"%s\",\"version\":\"%s\","
-                     "\"variants\":%s},\"inputs\":%s}\n",
-                     GP_SERVICE_VERSION, GP_API_VERSION, GP_ZHAO_MODEL_NAME,
-                     GP_ZHAO_MODEL_VERSION, variants, inputs);
+                     "\"variants\":%s},\"models\":%s,\"inputs\":%s}\n",
+                     GP_SERVICE_VERSION, GP_API_VERSION, gp_model_get(GP_MODEL_DEFAULT)->name,
+                     gp_model_get(GP_MODEL_DEFAULT)->version, variants, models, inputs);
     return gp_http_respond(r, conn, 200, "application/json", body, (size_t)n, NULL);
 }
 

@@ -175,7 +175,9 @@ int main(int argc, char **argv)
            "event=listening bind=%s port=%u db=%s threads=%u max_body_bytes=%zu "
            "max_connections=%u cache_max_rows=%lld model=%s/%s cache_rows=%lld",
            cfg.bind, port, cfg.db_path, cfg.threads, cfg.max_body_bytes, cfg.max_connections,
-           cfg.cache_max_rows, GP_ZHAO_MODEL_NAME, cfg.key_model_version, gp_db_rows(srv.db));
+           cfg.cache_max_rows, gp_model_get(GP_MODEL_DEFAULT)->name,
+           cfg.key_model_version ? cfg.key_model_version : gp_model_get(GP_MODEL_DEFAULT)->version,
+           gp_db_rows(srv.db));
 
     int sig = 0;
     while (sigwait(&sigs, &sig) != 0)

@@ -211,7 +211,9 @@ enum MHD_Result gp_h_records_post(gp_server *s, gp_req *r, struct MHD_Connection
     }
     gp_rec_actor who = {.key_id = r->who, .clinician_id = rq.clinician_id};
     gp_rec_new nr = {.patient_id = rq.patient_id,
-                     .model_version = s->cfg->key_model_version,
+                     .model_version = s->cfg->key_model_version != NULL
+                                          ? s->cfg->key_model_version
+                                          : gp_model_get(rq.req.model)->version,
                      .inputs_json = rq.inputs_json,
                      .body = doc,
                      .body_len = len};
@@ -230,8 +232,8 @@ enum MHD_Result gp_h_records_post(gp_server *s, gp_req *r, struct MHD_Connection
            "{\"record\":{\"id\":%lld,\"patient_id\":\"%s\",\"clinician_id\":\"%s\","
            "\"key_id\":\"%s\",\"created\":\"%s\",\"model\":{\"name\":\"%s\",\"version\":\"%s\"}},"
            "\"prediction\":",
-           id, rq.patient_id, rq.clinician_id, r->who, when, GP_ZHAO_MODEL_NAME,
-           s->cfg->key_model_version);
+           id, rq.patient_id, rq.clinician_id, r->who, when, gp_model_get(rq.req.model)->name,
+           nr.model_version);
     while (len > 0 && (doc[len - 1] == '\n' || doc[len - 1] == ' '))
         len--;
     gp_strbuf_add(&b, doc, len);

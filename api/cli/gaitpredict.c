@@ -29,6 +29,7 @@ static const struct flag {
     {"samples", "samples"},
     {"double-support", "double_support_fraction"},
     {"variant", "variant"},
+    {"model", "model"},
     {"normalisation", "normalisation"},
     {"format", NULL},
 };
@@ -42,7 +43,7 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: gaitpredict (--leg-length-m M | --leg-length-cm CM) --body-mass-kg KG\n"
             "                   (--cadence-steps-per-min SPM | --cadence-strides-per-s SPS)\n"
-            "                   [--samples N] [--double-support F] [--variant NAME]\n"
+            "                   [--samples N] [--model NAME] [--double-support F] [--variant NAME]\n"
             "                   [--normalisation none|body_mass] [--format json|csv]\n"
             "\n"
             "Predicts one gait cycle (model %s %s) and writes it to stdout, as the\n"
@@ -59,7 +60,8 @@ static void usage(FILE *f)
             "  --samples N                 points over the cycle, %d..%d (default 101)\n"
             "  --double-support F          each double-support phase / cycle, 0.04..0.2\n"
             "                              (default 0.12)\n"
-            "  --variant NAME              one of: %s\n"
+            "  --model NAME                reference (default) or zhao2026\n"
+            "  --variant NAME              zhao2026 only, one of: %s\n"
             "                              (default %s)\n"
             "  --normalisation N           none (N*m, N; default) or body_mass\n"
             "                              (N*m/kg, percent of body weight)\n"

@@ -9,7 +9,7 @@ IN='--leg-length-cm 92 --body-mass-kg 72 --cadence-steps-per-min 110'
 
 t_json() {
     "$CLI" $IN --samples 11 >"$T/out.json" 2>"$T/err" || return 1
-    [ ! -s "$T/err" ] && grep -q '^{"cached":false,"api_version":"v1","model":{"name":"zhao2026"' "$T/out.json" &&
+    [ ! -s "$T/err" ] && grep -q '^{"cached":false,"api_version":"v1","model":{"name":"reference"' "$T/out.json" &&
         grep -q '"leg_length_m":0.92000000000000004' "$T/out.json" &&
         grep -q '"hip_flexion_deg":\[' "$T/out.json"
 }
@@ -21,10 +21,11 @@ t_equals_flag_form() {
 t_csv() {
     "$CLI" $IN --samples 7 --format csv --normalisation body_mass >"$T/out.csv" || return 1
     head -1 "$T/out.csv" | grep -q '^cycle_fraction,time_s,phase,left_hip_flexion_deg,.*left_hip_extensor_moment_Nm_per_kg,.*grf_total_vertical_percent_bw' &&
+        head -1 "$T/out.csv" | grep -q ',left_hip_flexion_deg_lower,left_hip_flexion_deg_upper,' &&
         [ "$(wc -l <"$T/out.csv")" -eq 8 ]
 }
 t_variant_option() {
-    "$CLI" $IN --samples 5 --variant literal --double-support 0.1 >"$T/lit.json" || return 1
+    "$CLI" $IN --samples 5 --model zhao2026 --variant literal --double-support 0.1 >"$T/lit.json" || return 1
     grep -q '"variant":"literal"' "$T/lit.json" && grep -q '"double_support_fraction":0.10000000000000001' "$T/lit.json"
 }
 expect_error() { # expect_error "message part" args...

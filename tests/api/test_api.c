@@ -18,6 +18,7 @@
 #include <jansson.h>
 
 #include "gp_api.h"
+#include "gp_reference.h"
 
 #define OK_JSON "{\"leg_length_cm\":92,\"body_mass_kg\":72,\"cadence_steps_per_min\":110}"
 
@@ -66,7 +67,8 @@ static void test_parse_units_to_si(void **state)
 
     r = parse_ok("{\"leg_length_m\":0.9,\"body_mass_kg\":70,\"cadence_strides_per_s\":1,"
                  "\"samples\":51,\"double_support_fraction\":0.1,\"variant\":\"literal\","
-                 "\"normalisation\":\"body_mass\"}");
+                 "\"normalisation\":\"body_mass\",\"model\":\"zhao2026\"}");
+    assert_int_equal(r.model, GP_MODEL_ZHAO2026);
     assert_true(r.input.leg_length_m == 0.9);
     assert_int_equal(r.options.samples, 51);
     assert_true(r.options.double_support_fraction == 0.1);
@@ -141,8 +143,16 @@ static void test_errors(void **state)
                       "\"samples\":11.5}",
                       422, "invalid_type", "samples", "integer");
     expect_json_error("{\"leg_length_m\":0.9,\"body_mass_kg\":72,\"cadence_strides_per_s\":1,"
-                      "\"double_support_fraction\":0.5}",
+                      "\"double_support_fraction\":0.5,\"model\":\"zhao2026\"}",
                       422, "out_of_range", "double_support_fraction", "between 0.04 and 0.2");
+    /* the Zhao options are refused, not ignored, for the default model */
+    expect_json_error("{\"leg_length_m\":0.9,\"body_mass_kg\":72,\"cadence_strides_per_s\":1,"
+                      "\"double_support_fraction\":0.1}",
+                      422, "invalid_value", "double_support_fraction",
+                      "applies only to model zhao2026");
+    expect_json_error("{\"leg_length_m\":0.9,\"body_mass_kg\":72,\"cadence_strides_per_s\":1,"
+                      "\"model\":\"average\"}",
+                      422, "invalid_value", "model", "model must be one of: reference, zhao2026");
     expect_json_error("{\"leg_length_m\":0.9,\"body_mass_kg\":72,\"cadence_strides_per_s\":1,"
                       "\"variant\":\"x\"}",
                       422, "invalid_value", "variant", "variant must be one of: ");
@@ -189,7 +199,15 @@ static void test_cache_key_and_etag(void **state)
     gp_api_request r = parse_ok(OK_JSON);
     char k1[512], k2[512], k3[512];
     assert_int_equal(gp_api_cache_key(&r, GP_API_FORMAT_JSON, NULL, k1, sizeof k1), GP_OK);
-    assert_non_null(strstr(k1, GP_ZHAO_MODEL_NAME "/" GP_ZHAO_MODEL_VERSION));
+    /* the default model's name and version are in the key; another model's
+     * request has another key (a cached Zhao curve never answers it) */
+    assert_non_null(strstr(k1, GP_REFERENCE_MODEL_NAME "/" GP_REFERENCE_MODEL_VERSION));
+    gp_api_request rz = r;
+    rz.model = GP_MODEL_ZHAO2026;
+    char kz[512];
+    assert_int_equal(gp_api_cache_key(&rz, GP_API_FORMAT_JSON, NULL, kz, sizeof kz), GP_OK);
+    assert_non_null(strstr(kz, GP_ZHAO_MODEL_NAME "/" GP_ZHAO_MODEL_VERSION));
+    assert_string_not_equal(k1, kz);
     assert_non_null(strstr(k1, "leg_length_m=0.92000000000000004")); /* %.17g */
     assert_int_equal(gp_api_cache_key(&r, GP_API_FORMAT_JSON, "9.9.9", k2, sizeof k2), GP_OK);
     assert_string_not_equal(k1, k2);
@@ -230,9 +248,10 @@ static void test_render_json(void **state)
     assert_non_null(j);
     assert_true(json_is_false(json_object_get(j, "cached")));
     json_t *model = json_object_get(j, "model");
-    assert_string_equal(json_string_value(json_object_get(model, "name")), GP_ZHAO_MODEL_NAME);
+    assert_string_equal(json_string_value(json_object_get(model, "name")), GP_REFERENCE_MODEL_NAME);
     assert_string_equal(json_string_value(json_object_get(model, "version")),
-                        GP_ZHAO_MODEL_VERSION);
+                        GP_REFERENCE_MODEL_VERSION);
+    assert_true(json_real_value(json_object_get(model, "band_level")) == GP_REF_BAND_LEVEL);
     assert_true(json_real_value(json_object_get(json_object_get(j, "input"), "leg_length_m")) ==
                 r.input.leg_length_m); /* round-trips exactly */
     json_t *series = json_object_get(j, "series");
@@ -245,6 +264,18 @@ static void test_render_json(void **state)
         assert_int_equal(json_array_size(json_object_get(left, names[i])), 21);
         assert_non_null(json_object_get(units, names[i]));
     }
+    /* the default model's bands beside each series, and its ankle angle */
+    for (size_t i = 0; i < 7; i++) {
+        char lo[96], hi[96];
+        snprintf(lo, sizeof lo, "%s_lower", names[i]);
+        snprintf(hi, sizeof hi, "%s_upper", names[i]);
+        assert_int_equal(json_array_size(json_object_get(left, lo)), 21);
+        assert_int_equal(json_array_size(json_object_get(left, hi)), 21);
+        assert_true(json_number_value(json_array_get(json_object_get(left, lo), 5)) <=
+                    json_number_value(json_array_get(json_object_get(left, names[i]), 5)));
+    }
+    assert_int_equal(json_array_size(json_object_get(left, "ankle_dorsiflexion_deg")), 21);
+    assert_int_equal(json_array_size(json_object_get(series, "grf_total_vertical_N_upper")), 21);
     assert_int_equal(json_array_size(json_object_get(series, "phase")), 21);
     assert_int_equal(json_array_size(json_object_get(series, "grf_total_vertical_N")), 21);
     assert_non_null(json_object_get(json_object_get(j, "gait_cycle"), "events_fraction"));
@@ -304,9 +335,10 @@ static void test_render_warnings(void **state)
 {
     (void)state;
     const char *bodies[2] = {
-        "{\"leg_length_cm\":92,\"body_mass_kg\":72,\"cadence_steps_per_min\":110}",
+        "{\"leg_length_cm\":92,\"body_mass_kg\":72,\"cadence_steps_per_min\":110,"
+        "\"model\":\"zhao2026\"}",
         "{\"leg_length_m\":1.2,\"body_mass_kg\":80,\"cadence_strides_per_s\":1.5,"
-        "\"double_support_fraction\":0.04}"};
+        "\"double_support_fraction\":0.04,\"model\":\"zhao2026\"}"};
     for (int k = 0; k < 2; k++) {
         gp_api_request r = parse_ok(bodies[k]);
         char *doc;

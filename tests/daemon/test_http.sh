@@ -31,7 +31,7 @@ t_post_miss_then_hit() {
     http POST /v1/predictions -H "$JSON" -d "$J" && status_is 200 || return 1
     [ "$(header X-Cache)" = miss ] && body_has '"cached":false' || return 1
     body_has '"hip_flexion_deg":\[' && body_has '"grf_vertical_N":\[' &&
-        body_has '"leg_length_m":0.92' && body_has '"model":{"name":"zhao2026","version":"1.0.0","variant":"[a-z]*"}' || return 1
+        body_has '"leg_length_m":0.92' && body_has '"model":{"name":"reference","version":"1.0.0",' || return 1
     tag1=$(header ETag)
     http POST /v1/predictions -H "$JSON" -d "$J" && status_is 200 || return 1
     [ "$(header X-Cache)" = hit ] && body_has '"cached":true' && [ "$(header ETag)" = "$tag1" ]
