@@ -205,9 +205,12 @@
       var overlays = overlayFor(p, n, ev);
       if (overlays.length) fig.setAttribute('aria-label', p.title + ' [' + unit + '], with ' +
         overlays[0].name.toLowerCase() + '. Arrow keys move the readout.');
+      /* the model's prediction band (left side), grey as on gait reports */
+      var band = s.left[key + '_lower'] && s.left[key + '_upper'] ?
+        { lower: s.left[key + '_lower'], upper: s.left[key + '_upper'] } : null;
       var h = GPPlot.create(box, {
         id: p.id, title: p.title, yLabel: p.yLabel, unit: unit, x: x, series: series, overlays: overlays,
-        shade: shade, markers: markers, onCursor: setCursor
+        shade: shade, markers: markers, onCursor: setCursor, band: band
       });
       fig.addEventListener('keydown', function (e) {
         var i = cursorIndex < 0 ? 0 : cursorIndex, step = e.shiftKey ? 10 : 1, nn = x.length;
@@ -449,12 +452,14 @@
     function two(v) { return (v < 10 ? '0' : '') + v; }
     $('ph-date').textContent = now.getFullYear() + '-' + two(now.getMonth() + 1) + '-' + two(now.getDate()) +
       ' ' + two(now.getHours()) + ':' + two(now.getMinutes());
-    $('ph-model').textContent = d.model.name + ' ' + d.model.version + ' (' + d.model.variant + '), API ' + d.api_version;
+    $('ph-model').textContent = d.model.name + ' ' + d.model.version + (d.model.variant ? ' (' + d.model.variant + ')' : '') +
+      (d.model.band_level ? ', grey: ' + Math.round(d.model.band_level * 100) + ' % prediction band' : '') + ', API ' + d.api_version;
     $('ph-leg').textContent = last.shown[0] + ' (' + short(d.input.leg_length_m) + ' m)';
     $('ph-mass').textContent = last.shown[1] + ' (' + short(d.input.body_mass_kg) + ' kg)';
     $('ph-cad').textContent = last.shown[2] + ' (' + short(d.input.cadence_strides_per_s) + ' strides/s)';
+    var ds = d.gait_cycle.events_fraction.right_toe_off;
     $('ph-cycle').textContent = d.gait_cycle.cycle_period_s.toFixed(3) + ' s; double support ' +
-      Math.round(d.options.double_support_fraction * 100) + ' % each';
+      Math.round(ds * 100) + ' % each';
   }
 
   /* ---- exports ---------------------------------------------------------- */
@@ -563,7 +568,9 @@
     fetch('/v1/version').then(function (r) { return r.json(); }).then(function (v) {
       ranges = v.inputs;
       model = v.model;
-      $('model-line').textContent = 'Model ' + model.name + ' ' + model.version + ' \u00b7 service ' +
+      var row = (v.models || []).filter(function (m) { return m['default']; })[0];
+      $('model-line').textContent = 'Model ' + model.name + ' ' + model.version +
+        (row ? ' \u2014 ' + row.summary : '') + ' \u00b7 service ' +
         v.service + ' ' + v.version + ' \u00b7 API ' + v.api_version;
       FIELDS.forEach(showHint);
       document.body.setAttribute('data-ready', '1');

@@ -56,7 +56,8 @@
     var x = spec.x, n = x.length;
     var lo = Infinity, hi = -Infinity;
     var overlays = spec.overlays || [];
-    spec.series.concat(overlays).forEach(function (s) {
+    var bandSeries = spec.band ? [{ values: spec.band.lower }, { values: spec.band.upper }] : [];
+    spec.series.concat(overlays, bandSeries).forEach(function (s) {
       s.values.forEach(function (v) {
         if (v === null || !isFinite(v)) return;
         if (v < lo) lo = v;
@@ -86,6 +87,13 @@
     spec.shade.forEach(function (b) {
       el('rect', { x: sx(b[0]), y: M.t, width: Math.max(0, sx(b[1]) - sx(b[0])), height: ph }, gShade);
     });
+
+    if (spec.band) { /* prediction band: upper edge forward, lower edge back */
+      var bp = [];
+      for (var bi = 0; bi < n; bi++) bp.push(sx(x[bi]).toFixed(2) + ',' + sy(spec.band.upper[bi]).toFixed(2));
+      for (var bj = n - 1; bj >= 0; bj--) bp.push(sx(x[bj]).toFixed(2) + ',' + sy(spec.band.lower[bj]).toFixed(2));
+      el('polygon', { points: bp.join(' '), 'class': 'band' }, svg);
+    }
 
     var grid = el('g', { 'class': 'grid' }, svg);
     for (var v = y0; v <= y1 + step / 2; v += step) {
