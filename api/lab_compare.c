@@ -20,6 +20,7 @@
 #include "gp_lab_api.h"
 #include "gp_stats.h"
 #include "gp_units.h"
+#include "gp_model.h"
 #include "gp_zhao.h"
 #include "json_body.h"
 
@@ -295,7 +296,7 @@ gp_status gp_lab_api_compare(const char *body, size_t len, char **out, size_t *o
     store = malloc(bytes);
     gp_field_error fe;
     if (store == NULL || gp_gait_result_bind(&res, store, bytes, PRED_SAMPLES) != GP_OK ||
-        gp_zhao_predict(&req.input, &req.options, &res, &fe) != GP_OK) {
+        gp_model_get(req.model)->predict(&req.input, &req.options, &res, &fe) != GP_OK) {
         gp_api_error_set(err, 500, "internal", NULL, "the prediction failed");
         goto done;
     }
@@ -377,8 +378,8 @@ gp_status gp_lab_api_compare(const char *body, size_t len, char **out, size_t *o
         json_array_append_new(xa, json_real(x[i]));
     json_object_set_new(predicted, "percent_cycle", xa);
     doc = json_pack("{s:s,s:{s:s,s:s},s:{s:f,s:f,s:f},s:s,s:s,s:I,s:O,s:O,s:O}", "api_version",
-                    GP_API_VERSION, "model", "name", GP_ZHAO_MODEL_NAME, "version",
-                    GP_ZHAO_MODEL_VERSION, "input", "leg_length_m", req.input.leg_length_m,
+                    GP_API_VERSION, "model", "name", gp_model_get(req.model)->name, "version",
+                    gp_model_get(req.model)->version, "input", "leg_length_m", req.input.leg_length_m,
                     "body_mass_kg", req.input.body_mass_kg, "cadence_strides_per_s",
                     req.input.cadence_strides_per_s, "side", side, "cycle_start",
                     right ? "right_heel_strike" : "left_heel_strike", "points", (json_int_t)n,

@@ -144,7 +144,7 @@ async function main() {
       await page.waitForSelector('body[data-ready="1"]');
       assert((await page.title()).includes('gaitpredict'), 'title');
       const model = await page.textContent('#model-line');
-      assert(/zhao2026 \d+\.\d+\.\d+/.test(model), 'model line: ' + model);
+      assert(/reference \d+\.\d+\.\d+/.test(model), 'model line: ' + model);
       const version = await (await fetch(base + '/v1/version')).json();
       const r = version.inputs.leg_length_cm;
       const hint = await page.textContent('#leg-hint');
@@ -392,7 +392,7 @@ async function main() {
       assert(await page.isVisible('#print-head'), 'the print head is printed');
       for (const id of ['ph-date', 'ph-model', 'ph-leg', 'ph-mass', 'ph-cad'])
         assert((await page.textContent('#' + id)).trim().length > 1, id);
-      assert((await page.textContent('#ph-model')).includes('zhao2026'), 'model name and version');
+      assert((await page.textContent('#ph-model')).includes('reference'), 'model name and version');
       await shot(page, 'print.png', true);
       const pdf = await page.pdf({ format: 'A4', printBackground: true, preferCSSPageSize: true });
       fs.writeFileSync(path.join(OUT, 'print.pdf'), pdf);
@@ -416,7 +416,7 @@ async function main() {
     /* Measured curves: the prediction's own left knee flexion at every 5 % of the cycle plus
      * OFFSET deg. Predicted minus measured is -OFFSET at every point, so the RMSE is OFFSET
      * up to the interpolation of the comparison's prediction (a fine periodic grid) at points
-     * that are samples of /v1/predictions: within 1e-3 deg here. The table shows 2 decimals. */
+     * that are samples of /v1/predictions: within 5e-3 deg here (the reference model is piecewise linear between 1 % knots, which the comparison resamples). The table shows 2 decimals. */
     const OFFSET = 5;
     await check('measured_csv_overlays_the_knee_plot_and_fills_the_table', async () => {
       const doc = await (await fetch(base + '/v1/predictions?leg_length_cm=92&body_mass_kg=72&cadence_steps_per_min=110')).json();
@@ -450,7 +450,7 @@ async function main() {
           rho: v('rho').textContent, largest: v('largest').textContent, n: document.querySelectorAll('#agreement-table tbody tr').length };
       });
       assert(row.n === 1 && row.name === 'knee_flexion_deg', 'rows ' + JSON.stringify(row));
-      assert(Math.abs(row.rmse - OFFSET) < 1e-3, 'RMSE ' + row.rmse + ' is not ' + OFFSET + ' within 1e-3 deg');
+      assert(Math.abs(row.rmse - OFFSET) < 5e-3, 'RMSE ' + row.rmse + ' is not ' + OFFSET + ' within 5e-3 deg');
       const shown = Number(row.rmseText.split(' ')[0]);
       assert(row.rmseText.endsWith(' deg') && Math.abs(shown - OFFSET) <= 0.005, 'RMSE shown ' + row.rmseText);
       assert(row.rho === '1.000', 'rho ' + row.rho);
