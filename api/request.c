@@ -143,7 +143,7 @@ static gp_status set_string(struct acc *a, int id, const char *s, gp_api_error *
     if (id == F_MODEL) {
         if (gp_model_from_name(s, &a->model) != GP_OK) {
             char names[128];
-            gp_api_models(names, sizeof names, 0);
+            gp_api_models(names, sizeof names);
             gp_api_error_set(err, 422, "invalid_value", "model",
                              "model must be one of: %s (got '%.32s')", names, s);
             return GP_EVARIANT;
@@ -210,9 +210,11 @@ static gp_status acc_finish(const struct acc *a, gp_api_request *out, gp_api_err
      * rather than silently ignored. */
     const gp_model_id model = a->seen[F_MODEL] ? a->model : GP_MODEL_DEFAULT;
     const gp_model *m = gp_model_get(model);
+    static const int ZHAO_ONLY[] = {F_DS, F_VARIANT};
     if (!m->takes_zhao_options)
-        for (int id = F_DS; id <= F_VARIANT; id++)
-            if (a->seen[id]) {
+        for (size_t k = 0; k < sizeof ZHAO_ONLY / sizeof *ZHAO_ONLY; k++)
+            if (a->seen[ZHAO_ONLY[k]]) {
+                const int id = ZHAO_ONLY[k];
                 gp_api_error_set(err, 422, "invalid_value", FIELDS[id].name,
                                  "%s applies only to model %s (this request's model is %s)",
                                  FIELDS[id].name, GP_ZHAO_MODEL_NAME, m->name);
@@ -447,19 +449,13 @@ gp_status gp_api_parse_kv(const gp_api_kv *pairs, size_t n, gp_api_request *out,
     return acc_finish(&a, out, err);
 }
 
-void gp_api_models(char *buf, size_t len, int json)
+void gp_api_models(char *buf, size_t len)
 {
     size_t used = 0;
     buf[0] = '\0';
-    if (json)
-        used += (size_t)snprintf(buf, len, "[");
-    for (int i = 0; i < GP_MODEL_COUNT && used < len; i++) {
-        const char *name = gp_model_get((gp_model_id)i)->name;
-        used += (size_t)snprintf(buf + used, len - used, json ? "%s\"%s\"" : "%s%s",
-                                 i ? ", " : "", name);
-    }
-    if (json && used < len)
-        snprintf(buf + used, len - used, "]");
+    for (int i = 0; i < GP_MODEL_COUNT && used < len; i++)
+        used += (size_t)snprintf(buf + used, len - used, "%s%s", i ? ", " : "",
+                                 gp_model_get((gp_model_id)i)->name);
 }
 
 gp_status gp_api_models_json(char *buf, size_t len)

@@ -168,8 +168,9 @@ void gp_api_error_set(gp_api_error *err, int http_status, const char *code,
  */
 void gp_api_variants(char *buf, size_t len, int json);
 
-/** The model table's names (gp_model.h), as gp_api_variants does. */
-void gp_api_models(char *buf, size_t len, int json);
+/** The model table's names (gp_model.h), "reference, zhao2026"; always
+ *  NUL-terminates buf (truncating). */
+void gp_api_models(char *buf, size_t len);
 
 /** The model table as a JSON array of {name, version, default, summary}
  *  (GET /v1/version "models"); GP_ESIZE if it did not fit. */

@@ -49,6 +49,15 @@ static double scale_of(size_t s, gp_reference_scaling sc, double leg_m)
     }
 }
 
+/* SI value per dimensionless unit of series s for a subject of leg length l
+ * and mass m: per-kg quantities (moments, forces) times m. */
+static double to_si(size_t s, gp_reference_scaling sc, double leg_m, double mass_kg)
+{
+    const int per_kg = s >= GP_GAIT_HIP_EXTENSOR_MOMENT && s <= GP_REF_TOTAL_ANTERIOR &&
+                       s != GP_GAIT_ANKLE_DORSIFLEXION;
+    return scale_of(s, sc, leg_m) * (per_kg ? mass_kg : 1.0);
+}
+
 /* Observation i's dimensionless curve of fitted series s: both sides
  * averaged (each in its own cycle); a total is the side curve plus itself
  * half a cycle later (the other foot). */
@@ -327,10 +336,9 @@ gp_status gp_reference_predict(const gp_reference_coef *c, const gp_gait_input *
         for (int sd = 0; sd < 2; sd++)
             for (size_t s = 0; s < GP_GAIT_SIDE_SERIES; s++) {
                 /* dimensionless -> SI: times the per-kg scale, times mass */
-                const double to_si = scale_of(s, c->scaling, l) * (s >= GP_GAIT_HIP_EXTENSOR_MOMENT &&
-                                                                   s <= GP_GAIT_GRF_ANTERIOR ? m : 1.0);
-                const double y = at(knots[s], pos[sd]) * to_si;
-                const double h = mult * at(c->resid_sd[s], pos[sd]) * to_si;
+                const double k_si = to_si(s, c->scaling, l, m);
+                const double y = at(knots[s], pos[sd]) * k_si;
+                const double h = mult * at(c->resid_sd[s], pos[sd]) * k_si;
                 double *series = gp_gait_side_series_mut(sides[sd], s);
                 series[i] = y;
                 sides[sd]->lower[s][i] = s == GP_GAIT_GRF_VERTICAL ? fmax(0.0, y - h) : y - h;
@@ -338,8 +346,7 @@ gp_status gp_reference_predict(const gp_reference_coef *c, const gp_gait_input *
             }
         for (int t = 0; t < 2; t++) {
             const size_t s = t == 0 ? GP_REF_TOTAL_VERTICAL : GP_REF_TOTAL_ANTERIOR;
-            const double to_si = scale_of(s, c->scaling, l) * m;
-            const double h = mult * at(c->resid_sd[s], u) * to_si;
+            const double h = mult * at(c->resid_sd[s], u) * to_si(s, c->scaling, l, m);
             const double y = t == 0 ? res->left.grf_vertical_N[i] + res->right.grf_vertical_N[i]
                                     : res->left.grf_anterior_N[i] + res->right.grf_anterior_N[i];
             res->total_lower[t][i] = t == 0 ? fmax(0.0, y - h) : y - h;

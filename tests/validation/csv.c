@@ -611,3 +611,32 @@ int vd_json_path_number(const vd_json *root, const char *file,
     *out = v->number;
     return 0;
 }
+
+FILE *vd_create_tmp(const char *path, char *tmp, char *err, size_t errlen)
+{
+    if ((size_t)snprintf(tmp, VD_TMP_LEN, "%s.tmp", path) >= VD_TMP_LEN) {
+        vd_errorf(err, errlen, "%s: path too long", path);
+        return NULL;
+    }
+    FILE *f = fopen(tmp, "w");
+    if (f == NULL)
+        vd_errorf(err, errlen, "%s: cannot create: %s", tmp, strerror(errno));
+    return f;
+}
+
+int vd_replace_with_tmp(FILE *f, const char *tmp, const char *path, char *err,
+                        size_t errlen)
+{
+    int bad = ferror(f);
+    if (fclose(f) != 0 || bad) {
+        vd_errorf(err, errlen, "%s: write error", tmp);
+        remove(tmp);
+        return -1;
+    }
+    if (rename(tmp, path) != 0) {
+        vd_errorf(err, errlen, "%s: cannot rename to %s: %s", tmp, path, strerror(errno));
+        remove(tmp);
+        return -1;
+    }
+    return 0;
+}

@@ -14,6 +14,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 /** Size of the error buffers the validation code passes around. */
 #define VD_ERR_LEN 512
@@ -97,6 +98,25 @@ const vd_json *vd_json_get(const vd_json *v, const char *key);
  */
 int vd_json_path_number(const vd_json *root, const char *file, const char *keys, double *out,
                         char *err);
+
+/* ---- writing a report file whole or not at all ---------------------------- */
+
+/** Path of the temporary file a report is written to before it replaces
+ *  `path`; PATH_MAX-sized buffers are enough. */
+#define VD_TMP_LEN 4200
+
+/**
+ * Open `path`.tmp for writing (its name in tmp, VD_TMP_LEN bytes). NULL with
+ * a message in err when the path is too long or the file cannot be created.
+ */
+FILE *vd_create_tmp(const char *path, char *tmp, char *err, size_t errlen);
+
+/**
+ * Close f (opened by vd_create_tmp as tmp) and rename it over path; on any
+ * write, close or rename error remove tmp, write err and return -1.
+ */
+int vd_replace_with_tmp(FILE *f, const char *tmp, const char *path, char *err,
+                        size_t errlen);
 
 /** FNV-1a 64 of a byte buffer (the file fingerprints in validation.md). */
 uint64_t vd_fnv1a(const unsigned char *p, size_t n);

@@ -283,16 +283,10 @@ int svg_write_figure(const char *path, const svg_figure *fig, char *err,
         if (bottom > H)
             H = ceil(bottom);
     }
-    char tmp[4096];
-    if ((size_t)snprintf(tmp, sizeof tmp, "%s.tmp", path) >= sizeof tmp) {
-        vd_errorf(err, errlen, "%s: path too long", path);
+    char tmp[VD_TMP_LEN];
+    FILE *f = vd_create_tmp(path, tmp, err, errlen);
+    if (f == NULL)
         return -1;
-    }
-    FILE *f = fopen(tmp, "w");
-    if (f == NULL) {
-        vd_errorf(err, errlen, "%s: cannot create: %s", tmp, strerror(errno));
-        return -1;
-    }
     fprintf(f, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
                "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.0f\" "
                "height=\"%.0f\" viewBox=\"0 0 %.0f %.0f\" "
@@ -322,17 +316,5 @@ int svg_write_figure(const char *path, const svg_figure *fig, char *err,
                     HEAD_H + PANEL_H * (double)(i / cols));
     }
     fputs("</svg>\n", f);
-    int bad = ferror(f);
-    if (fclose(f) != 0 || bad) {
-        vd_errorf(err, errlen, "%s: write error", tmp);
-        remove(tmp);
-        return -1;
-    }
-    if (rename(tmp, path) != 0) {
-        vd_errorf(err, errlen, "%s: cannot rename to %s: %s", tmp, path,
-                  strerror(errno));
-        remove(tmp);
-        return -1;
-    }
-    return 0;
+    return vd_replace_with_tmp(f, tmp, path, err, errlen);
 }
