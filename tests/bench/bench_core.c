@@ -12,6 +12,7 @@
 #include <time.h>
 
 #include "gp_units.h"
+#include "gp_model.h"
 #include "gp_zhao.h"
 
 /* allocation counter (the only mutable global: this is a benchmark
@@ -42,14 +43,14 @@ static int cmp_double(const void *a, const void *b)
 
 /* Median over `batches` of the mean time per call in a batch sized to take
  * ~5 ms, so timer resolution and one-off interruptions do not matter. */
-static double median_call_s(const gp_zhao_input *in, const gp_zhao_options *opt,
-                            gp_zhao_result *res, int batches)
+static double median_call_s(const gp_model *m, const gp_zhao_input *in,
+                            const gp_zhao_options *opt, gp_zhao_result *res, int batches)
 {
     int per = 1;
     for (;;) {
         const double t0 = now_s();
         for (int k = 0; k < per; k++)
-            gp_zhao_predict(in, opt, res, NULL);
+            m->predict(in, opt, res, NULL);
         if (now_s() - t0 > 5e-3 || per > (1 << 24))
             break;
         per *= 2;
@@ -61,7 +62,7 @@ static double median_call_s(const gp_zhao_input *in, const gp_zhao_options *opt,
     for (int b = 0; b < batches; b++) {
         const double t0 = now_s();
         for (int k = 0; k < per; k++) {
-            gp_zhao_predict(in, opt, res, NULL);
+            m->predict(in, opt, res, NULL);
             sink += res->grf_total_vertical_N[0];
         }
         t[b] = (now_s() - t0) / per;
@@ -84,36 +85,43 @@ int main(void)
     const size_t probe_count = alloc_calls - before;
     free(probe);
 
-    printf("gaitpredict core benchmark: %s %s, one thread\n", GP_ZHAO_MODEL_NAME,
-           GP_ZHAO_MODEL_VERSION);
+    printf("gaitpredict core benchmark: every model of the table (gp_model.h), one thread\n");
     printf("allocation counter self-check: a test malloc counted %zu (expect 1)\n", probe_count);
-    printf("%-10s %8s %14s %14s %14s\n", "variant", "samples", "median us", "ns/sample",
+    printf("%-20s %8s %14s %14s %14s\n", "model", "samples", "median us", "ns/sample",
            "allocs/call");
-    for (int v = 0; v < GP_ZHAO_VARIANT_COUNT; v++) {
-        for (int s = 0; s < 2; s++) {
-            gp_zhao_options opt = gp_zhao_options_default();
-            opt.variant = (gp_zhao_variant)v;
-            opt.samples = sizes[s];
-            const size_t nb = gp_gait_result_bytes(opt.samples);
-            void *buf = malloc(nb);
-            gp_zhao_result res;
-            if (!buf || gp_gait_result_bind(&res, buf, nb, opt.samples) != GP_OK) {
-                fprintf(stderr, "bench: cannot allocate the result\n");
-                return 1;
-            }
-            const size_t a0 = alloc_calls;
-            for (int k = 0; k < 100; k++)
-                if (gp_zhao_predict(&in, &opt, &res, NULL) != GP_OK) {
-                    fprintf(stderr, "bench: prediction failed\n");
+    /* rows: each model; zhao2026 once per variant */
+    for (int mi = 0; mi < GP_MODEL_COUNT; mi++) {
+        const gp_model *m = gp_model_get((gp_model_id)mi);
+        const int nvar = m->takes_zhao_options ? GP_ZHAO_VARIANT_COUNT : 1;
+        for (int v = 0; v < nvar; v++)
+            for (int s = 0; s < 2; s++) {
+                gp_zhao_options opt = gp_zhao_options_default();
+                if (m->takes_zhao_options)
+                    opt.variant = (gp_zhao_variant)v;
+                opt.samples = sizes[s];
+                const size_t nb = gp_gait_result_bytes(opt.samples);
+                void *buf = malloc(nb);
+                gp_zhao_result res;
+                if (!buf || gp_gait_result_bind(&res, buf, nb, opt.samples) != GP_OK) {
+                    fprintf(stderr, "bench: cannot allocate the result\n");
                     return 1;
                 }
-            const double allocs = (double)(alloc_calls - a0) / 100.0;
-            const double med = median_call_s(&in, &opt, &res, s == 0 ? 41 : 15);
-            printf("%-10s %8zu %14.3f %14.1f %14.1f%s\n", gp_zhao_variant_name(opt.variant),
-                   opt.samples, med * 1e6, med * 1e9 / (double)opt.samples, allocs,
-                   opt.variant == gp_zhao_options_default().variant ? "   (default)" : "");
-            free(buf);
-        }
+                const size_t a0 = alloc_calls;
+                for (int k = 0; k < 100; k++)
+                    if (m->predict(&in, &opt, &res, NULL) != GP_OK) {
+                        fprintf(stderr, "bench: prediction failed\n");
+                        return 1;
+                    }
+                const double allocs = (double)(alloc_calls - a0) / 100.0;
+                const double med = median_call_s(m, &in, &opt, &res, s == 0 ? 41 : 15);
+                char name[64];
+                snprintf(name, sizeof name, "%s%s%s", m->name, m->takes_zhao_options ? "/" : "",
+                         m->takes_zhao_options ? gp_zhao_variant_name(opt.variant) : "");
+                printf("%-20s %8zu %14.3f %14.1f %14.1f%s\n", name, opt.samples, med * 1e6,
+                       med * 1e9 / (double)opt.samples, allocs,
+                       mi == GP_MODEL_DEFAULT ? "   (default model)" : "");
+                free(buf);
+            }
     }
     printf("target (issue 2): <= 3 us at 101 samples, zero allocations inside the call\n");
     return 0;
