@@ -12,6 +12,13 @@
  * resource is in the Bundle (no LOINC codes exist for these waveforms).
  * Resources are linked by urn:uuid fullUrls derived from the request (so a
  * Bundle is reproducible for the same request, patient and instant).
+ *
+ * Prediction bands (models with gp_gait_result.band_level > 0): each
+ * Observation carries two `component`s, the band's lower and upper edge,
+ * each a valueSampledData like the value's (codes "<series>-band-lower" /
+ * "-upper"). Components, not referenceRange: R4's referenceRange holds one
+ * low/high Quantity for the whole value, which cannot follow a waveform
+ * sample by sample; Observation.component.value[x] may be SampledData.
  */
 #include <stdint.h>
 #include <stdio.h>
@@ -22,7 +29,9 @@
 
 #define FHIR_DECIMALS 4
 #define UCUM "http://unitsofmeasure.org"
-#define N_SERIES (2 * 7 + 2)
+/* most series a Bundle carries: 8 per side (the ankle angle where the
+ * model predicts it) and the two totals */
+#define N_SERIES_MAX (2 * GP_GAIT_SIDE_SERIES + 2)
 #define GP_SEED_LEN 900
 
 enum kind { K_ANGLE, K_MOMENT, K_FORCE };
@@ -30,9 +39,9 @@ enum kind { K_ANGLE, K_MOMENT, K_FORCE };
 static const struct base_def {
     const char *code, *display, *sign;
     enum kind kind;
-} BASE[7] = {
-    {"hip-flexion-angle", "hip flexion angle", "flexion positive (thigh from vertical)",
-     K_ANGLE},
+} BASE[GP_GAIT_SIDE_SERIES] = {
+    {"hip-flexion-angle", "hip flexion angle",
+     "flexion positive (zhao2026: thigh from vertical; reference: thigh from pelvis)", K_ANGLE},
     {"knee-flexion-angle", "knee flexion angle", "flexion positive", K_ANGLE},
     {"hip-extensor-moment", "hip extensor moment", "internal extensor moment positive",
      K_MOMENT},
@@ -43,50 +52,58 @@ static const struct base_def {
     {"grf-vertical", "vertical ground reaction force", "up positive", K_FORCE},
     {"grf-anterior", "anterior-posterior ground reaction force",
      "forward (propulsive) positive", K_FORCE},
+    {"ankle-dorsiflexion-angle", "ankle dorsiflexion angle", "dorsiflexion positive", K_ANGLE},
 };
 
-static const double *base_series(const gp_zhao_side *s, int i)
+/** Series per side in this result (gp_gait.h order; the ankle last). */
+static int per_side(const gp_zhao_result *r)
 {
-    switch (i) {
-    case 0: return s->hip_flexion_rad;
-    case 1: return s->knee_flexion_rad;
-    case 2: return s->hip_extensor_moment_Nm;
-    case 3: return s->knee_extensor_moment_Nm;
-    case 4: return s->ankle_plantarflexor_moment_Nm;
-    case 5: return s->grf_vertical_N;
-    default: return s->grf_anterior_N;
-    }
+    return r->has_ankle ? GP_GAIT_SIDE_SERIES : GP_ZHAO_SIDE_SERIES;
 }
 
-/** One series of the Bundle: index 0..13 the sides (left first), 14, 15 totals. */
+/** Series in the Bundle. */
+static int n_series(const gp_zhao_result *r)
+{
+    return 2 * per_side(r) + 2;
+}
+
+/** One series of the Bundle: the sides (left first), then the two totals;
+ *  lo and hi its band (NULL without one). */
 typedef struct series {
     char code[48], display[96];
     const char *sign;
     enum kind kind;
-    const double *v;
+    const double *v, *lo, *hi;
 } series;
 
 static series series_at(const gp_zhao_result *r, int idx)
 {
     series s;
     memset(&s, 0, sizeof s);
-    if (idx < 14) {
-        int side = idx / 7, i = idx % 7;
+    const int ns = per_side(r), band = r->band_level > 0.0;
+    if (idx < 2 * ns) {
+        int side = idx / ns, i = idx % ns;
+        const gp_zhao_side *sd = side ? &r->right : &r->left;
         const char *name = side ? "right" : "left";
         snprintf(s.code, sizeof s.code, "%s-%s", name, BASE[i].code);
         snprintf(s.display, sizeof s.display, "%s %s, predicted", side ? "Right" : "Left",
                  BASE[i].display);
         s.sign = BASE[i].sign;
         s.kind = BASE[i].kind;
-        s.v = base_series(side ? &r->right : &r->left, i);
+        s.v = gp_gait_side_series(sd, (size_t)i);
+        s.lo = band ? sd->lower[i] : NULL;
+        s.hi = band ? sd->upper[i] : NULL;
     } else {
-        int i = idx == 14 ? 5 : 6;
+        const int t = idx - 2 * ns; /* 0 vertical, 1 anterior */
+        int i = t == 0 ? GP_GAIT_GRF_VERTICAL : GP_GAIT_GRF_ANTERIOR;
         snprintf(s.code, sizeof s.code, "total-%s", BASE[i].code);
         snprintf(s.display, sizeof s.display, "Total (both feet) %s, predicted",
                  BASE[i].display);
         s.sign = BASE[i].sign;
         s.kind = K_FORCE;
-        s.v = idx == 14 ? r->grf_total_vertical_N : r->grf_total_anterior_N;
+        s.v = t == 0 ? r->grf_total_vertical_N : r->grf_total_anterior_N;
+        s.lo = band ? r->total_lower[t] : NULL;
+        s.hi = band ? r->total_upper[t] : NULL;
     }
     return s;
 }
@@ -183,6 +200,25 @@ static const char *length_unit_name(gp_api_length_unit u)
     return u == GP_API_LEN_CM ? "cm" : u == GP_API_LEN_IN ? "in" : "m";
 }
 
+/** A SampledData object of n samples of v (SI) in the series' unit. */
+static void put_sampled(gp_strbuf *b, const char *unit, const char *code, double period_ms,
+                        const double *v, size_t n, enum kind kind, int body_mass, double mass)
+{
+    gp_strbuf_put(b, "{\"origin\":{\"value\":0,\"unit\":");
+    put_str(b, unit);
+    gp_strbuf_put(b, ",\"system\":\"" UCUM "\",\"code\":");
+    put_str(b, code);
+    gp_strbuf_put(b, "},\"period\":");
+    gp_xbuf_num(b, period_ms, 12, 0);
+    gp_strbuf_put(b, ",\"dimensions\":1,\"data\":\"");
+    for (size_t k = 0; k < n; k++) {
+        if (k)
+            gp_strbuf_put(b, " ");
+        gp_xbuf_num(b, convert(kind, body_mass, v[k], mass), FHIR_DECIMALS, 1);
+    }
+    gp_strbuf_put(b, "\"}");
+}
+
 void gp_export_render_fhir(gp_strbuf *b, const gp_api_request *req, const gp_export_request *ex,
                            const gp_zhao_result *r)
 {
@@ -194,12 +230,14 @@ void gp_export_render_fhir(gp_strbuf *b, const gp_api_request *req, const gp_exp
         variant = "unknown";
     const char *issued = ex->issued[0] != '\0' ? ex->issued : "1970-01-01T00:00:00Z";
     const size_t n = r->samples;
+    const int N_SERIES = n_series(r);
+    static const char *const EDGE[2] = {"lower", "upper"};
 
     char key[512], seed[GP_SEED_LEN];
     if (gp_api_cache_key(req, GP_API_FORMAT_JSON, NULL, key, sizeof key) != GP_OK)
         key[0] = '\0';
     snprintf(seed, sizeof seed, "%s|%s|%s", key, issued, ex->patient_reference);
-    char uuid[N_SERIES + 3][46]; /* series, report, bundle, code system */
+    char uuid[N_SERIES_MAX + 3][46]; /* series, report, bundle, code system */
     for (int i = 0; i < N_SERIES + 3; i++)
         make_uuid(seed, i, uuid[i]);
 
@@ -229,6 +267,17 @@ void gp_export_render_fhir(gp_strbuf *b, const gp_api_request *req, const gp_exp
         gp_strbuf_put(b, ",\"display\":");
         put_str(b, s.display);
         gp_strbuf_put(b, "}");
+        for (int e = 0; e < 2 && s.lo != NULL; e++) {
+            char c[64], d[160];
+            snprintf(c, sizeof c, "%s-band-%s", s.code, EDGE[e]);
+            snprintf(d, sizeof d, "%s, %s edge of the %.0f %% prediction band", s.display, EDGE[e],
+                     100.0 * r->band_level);
+            gp_strbuf_put(b, ",{\"code\":");
+            put_str(b, c);
+            gp_strbuf_put(b, ",\"display\":");
+            put_str(b, d);
+            gp_strbuf_put(b, "}");
+        }
     }
     gp_strbuf_put(b, "]}}");
 
@@ -239,14 +288,17 @@ void gp_export_render_fhir(gp_strbuf *b, const gp_api_request *req, const gp_exp
              "body mass %.6g %s, cadence %.6g %s; cycle period %.4f s; %zu samples from left "
              "heel strike (0 %%) to the next (100 %%); double support %.3g %% of the cycle "
              "each; right toe-off at %.3g %%, right heel strike at %.3g %%, left toe-off at "
-             "%.3g %% of the cycle.",
+             "%.3g %% of the cycle.%s",
              m->name, m->version, variant, req->leg_length_sent,
              length_unit_name(req->leg_length_unit), req->body_mass_sent,
              req->mass_unit == GP_API_MASS_LB ? "lb" : "kg", req->cadence_sent,
              req->cadence_unit == GP_API_CAD_STEPS_PER_MIN ? "steps/min" : "strides/s",
-             r->cycle_period_s, n, 100.0 * req->options.double_support_fraction,
+             r->cycle_period_s, n, 100.0 * r->events.right_toe_off,
              100.0 * r->events.right_toe_off, 100.0 * r->events.right_heel_strike,
-             100.0 * r->events.left_toe_off);
+             100.0 * r->events.left_toe_off,
+             r->band_level > 0.0 ? " Each Observation's two components are the lower and "
+                                   "upper edges of the model's pointwise prediction band."
+                                 : "");
     gp_strbuf_put(b, ",{\"fullUrl\":");
     put_str(b, uuid[N_SERIES]);
     gp_strbuf_put(b, ",\"resource\":{\"resourceType\":\"DiagnosticReport\",\"status\":\"final\","
@@ -263,7 +315,7 @@ void gp_export_render_fhir(gp_strbuf *b, const gp_api_request *req, const gp_exp
     put_str(b, conclusion);
     gp_strbuf_put(b, "}}");
 
-    /* 3. one Observation per series */
+    /* 3. one Observation per series (its band as two components) */
     const double period_ms = n > 1 ? 1000.0 * r->cycle_period_s / (double)(n - 1) : 0.0;
     char method[160];
     snprintf(method, sizeof method,
@@ -287,19 +339,24 @@ void gp_export_render_fhir(gp_strbuf *b, const gp_api_request *req, const gp_exp
                  "Sign: %s. Sample 0 at left heel strike; samples %.9g ms apart.", s.sign,
                  period_ms);
         put_str(b, note);
-        gp_strbuf_put(b, "}],\"valueSampledData\":{\"origin\":{\"value\":0,\"unit\":");
-        put_str(b, unit);
-        gp_strbuf_put(b, ",\"system\":\"" UCUM "\",\"code\":");
-        put_str(b, code);
-        gp_strbuf_put(b, "},\"period\":");
-        gp_xbuf_num(b, period_ms, 12, 0);
-        gp_strbuf_put(b, ",\"dimensions\":1,\"data\":\"");
-        for (size_t k = 0; k < n; k++) {
-            if (k)
-                gp_strbuf_put(b, " ");
-            gp_xbuf_num(b, convert(s.kind, body_mass, s.v[k], mass), FHIR_DECIMALS, 1);
+        gp_strbuf_put(b, "}],\"valueSampledData\":");
+        put_sampled(b, unit, code, period_ms, s.v, n, s.kind, body_mass, mass);
+        if (s.lo != NULL) {
+            gp_strbuf_put(b, ",\"component\":[");
+            for (int e = 0; e < 2; e++) {
+                char c[64], d[160];
+                snprintf(c, sizeof c, "%s-band-%s", s.code, EDGE[e]);
+                snprintf(d, sizeof d, "%s, %s edge of the %.0f %% prediction band", s.display,
+                         EDGE[e], 100.0 * r->band_level);
+                gp_strbuf_put(b, e ? ",{\"code\":" : "{\"code\":");
+                put_coding(b, c, d);
+                gp_strbuf_put(b, ",\"valueSampledData\":");
+                put_sampled(b, unit, code, period_ms, e ? s.hi : s.lo, n, s.kind, body_mass, mass);
+                gp_strbuf_put(b, "}");
+            }
+            gp_strbuf_put(b, "]");
         }
-        gp_strbuf_put(b, "\"}}}");
+        gp_strbuf_put(b, "}}");
     }
     gp_strbuf_put(b, "]}\n");
 }

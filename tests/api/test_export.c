@@ -196,6 +196,10 @@ static void test_options_from_kv_and_json(void **state)
 
 static const char REQ[] = "{\"leg_length_cm\":92,\"body_mass_kg\":72,\"cadence_steps_per_min\":110,"
                           "\"samples\":11}";
+/* the same patient with the Zhao model: no bands, no ankle angle (the
+ * files' original layout) */
+static const char REQ_ZHAO[] = "{\"leg_length_cm\":92,\"body_mass_kg\":72,"
+                               "\"cadence_steps_per_min\":110,\"samples\":11,\"model\":\"zhao2026\"}";
 
 /** The API's JSON of the same request, for comparing values and signs. */
 static json_t *api_json(const gp_api_request *r)
@@ -220,7 +224,7 @@ static double series_at(json_t *doc, const char *side, const char *name, size_t 
 static void test_sto(void **state)
 {
     (void)state;
-    gp_api_request r = parse_ok(REQ);
+    gp_api_request r = parse_ok(REQ_ZHAO);
     gp_export_request ex;
     memset(&ex, 0, sizeof ex);
     ex.format = GP_EXPORT_STO;
@@ -271,7 +275,7 @@ static void test_sto(void **state)
 static void test_fhir(void **state)
 {
     (void)state;
-    gp_api_request r = parse_ok(REQ);
+    gp_api_request r = parse_ok(REQ_ZHAO);
     gp_export_request ex;
     memset(&ex, 0, sizeof ex);
     ex.format = GP_EXPORT_FHIR;
@@ -340,6 +344,121 @@ static void test_fhir(void **state)
     free(out);
 }
 
+/* Index of a tab-separated label in the .sto header row, or -1. */
+static int sto_col(const char *labels, const char *name)
+{
+    int i = 0;
+    const char *p = labels;
+    const size_t n = strlen(name);
+    for (;;) {
+        const char *e = strpbrk(p, "\t\n");
+        if ((size_t)(e - p) == n && strncmp(p, name, n) == 0)
+            return i;
+        if (*e == '\n')
+            return -1;
+        p = e + 1;
+        i++;
+    }
+}
+
+/* The default model's bands in the .sto file: every column's lower and
+ * upper edge after the values, in OpenSim's sign (so knee_angle, negated,
+ * still has lower <= value <= upper), and the ankle angles. */
+static void test_sto_bands(void **state)
+{
+    (void)state;
+    gp_api_request r = parse_ok(REQ);
+    gp_export_request ex;
+    memset(&ex, 0, sizeof ex);
+    ex.format = GP_EXPORT_STO;
+    char *out;
+    size_t len;
+    gp_api_error e;
+    assert_int_equal(gp_export_run(&r, &ex, &out, &len, &e), GP_OK);
+    /* time, 7 + 7, 2 ankle angles, and two edges of each of those 16 */
+    assert_non_null(strstr(out, "\nnColumns=49\n"));
+    char *labels = strstr(out, "endheader\n") + strlen("endheader\n");
+    const char *names[3] = {"knee_angle_r", "hip_flexion_l_moment", "ankle_angle_l"};
+    int col[3][3];
+    for (int q = 0; q < 3; q++) {
+        char lo[64], hi[64];
+        snprintf(lo, sizeof lo, "%s_lower", names[q]);
+        snprintf(hi, sizeof hi, "%s_upper", names[q]);
+        col[q][0] = sto_col(labels, names[q]);
+        col[q][1] = sto_col(labels, lo);
+        col[q][2] = sto_col(labels, hi);
+        for (int k = 0; k < 3; k++)
+            assert_true(col[q][k] > 0);
+    }
+    char *save = NULL, *line = strtok_r(strchr(labels, '\n') + 1, "\n", &save);
+    size_t rows = 0;
+    while (line != NULL) {
+        double v[49];
+        char *p = line;
+        for (int i = 0; i < 49; i++) {
+            char *end;
+            v[i] = strtod(p, &end);
+            assert_true(end != p);
+            p = end + (*end == '\t');
+        }
+        for (int q = 0; q < 3; q++)
+            assert_true(v[col[q][1]] <= v[col[q][0]] && v[col[q][0]] <= v[col[q][2]]);
+        rows++;
+        line = strtok_r(NULL, "\n", &save);
+    }
+    assert_int_equal(rows, 11);
+    free(out);
+}
+
+/* The default model's FHIR Bundle: 18 Observations (the ankle angles
+ * too), each with its band as two SampledData components that hold the
+ * value between them. */
+static void test_fhir_bands(void **state)
+{
+    (void)state;
+    gp_api_request r = parse_ok(REQ);
+    gp_export_request ex;
+    memset(&ex, 0, sizeof ex);
+    ex.format = GP_EXPORT_FHIR;
+    char *out;
+    size_t len;
+    gp_api_error e;
+    assert_int_equal(gp_export_run(&r, &ex, &out, &len, &e), GP_OK);
+    json_t *b = json_loadb(out, len, JSON_REJECT_DUPLICATES, NULL);
+    assert_non_null(b);
+    size_t nobs = 0, i;
+    json_t *en;
+    json_array_foreach(json_object_get(b, "entry"), i, en) {
+        json_t *res = json_object_get(en, "resource");
+        if (strcmp(json_string_value(json_object_get(res, "resourceType")), "Observation") != 0)
+            continue;
+        nobs++;
+        json_t *comp = json_object_get(res, "component");
+        assert_int_equal(json_array_size(comp), 2);
+        const double v = strtod(json_string_value(json_object_get(
+                                    json_object_get(res, "valueSampledData"), "data")),
+                                NULL);
+        const double lo = strtod(json_string_value(json_object_get(
+                                     json_object_get(json_array_get(comp, 0), "valueSampledData"),
+                                     "data")),
+                                 NULL);
+        const double hi = strtod(json_string_value(json_object_get(
+                                     json_object_get(json_array_get(comp, 1), "valueSampledData"),
+                                     "data")),
+                                 NULL);
+        assert_true(lo <= v && v <= hi);
+        const char *code = json_string_value(json_object_get(
+            json_array_get(json_object_get(json_object_get(json_array_get(comp, 0), "code"),
+                                           "coding"),
+                           0),
+            "code"));
+        assert_non_null(strstr(code, "-band-lower"));
+    }
+    assert_int_equal(nobs, 18);
+    json_decref(b);
+    free(out);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -349,6 +468,8 @@ int main(void)
         cmocka_unit_test(test_options_from_kv_and_json),
         cmocka_unit_test(test_sto),
         cmocka_unit_test(test_fhir),
+        cmocka_unit_test(test_sto_bands),
+        cmocka_unit_test(test_fhir_bands),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
