@@ -90,7 +90,7 @@ $(VALIDATE_BIN): $(BUILD)/tests/validation/validate.o $(BUILD)/tests/validation/
 
 # other models' validation programs add their phony targets to VALIDATE_EXTRA
 validate: $(VALIDATE_BIN) $(VALIDATE_EXTRA)
-	$(VALIDATE_BIN) --data $(SHARED)/data/fukuchi2018_wbds --data-opensim $(SHARED)/data/opensim_subject01_walk --out docs --readme README.md
+	$(VALIDATE_BIN) --data $(SHARED)/data/fukuchi2018_wbds --data-opensim $(SHARED)/data/opensim_subject01_walk --out docs --readme README.md --accuracy-out api/model_accuracy.c
 
 # The reference model's table (core/reference/reference_table.c) is fitted
 # from the measured files, never typed: `make fit-reference` rewrites it, and
@@ -106,6 +106,22 @@ reference-table-test: $(VALIDATE_BIN)
 	    else echo "[  FAILED  ] 1 test(s), listed below:"; echo "[  FAILED  ] reference-table-test"; exit 1; fi; \
 	else echo "reference-table-test: skipped (no $(SHARED)/data/fukuchi2018_wbds)"; fi
 TEST_TARGETS += reference-table-test
+
+# The generated report and the accuracy sentences the API serves are the
+# current program's: a fresh run must give the same bytes.
+.PHONY: validation-current-test
+validation-current-test: $(VALIDATE_BIN)
+	@if [ -f $(SHARED)/data/fukuchi2018_wbds/meta.json ]; then \
+	    d=$$(mktemp -d) && \
+	    $(VALIDATE_BIN) --data $(SHARED)/data/fukuchi2018_wbds --data-opensim $(SHARED)/data/opensim_subject01_walk \
+	        --out $$d --accuracy-out $$d/model_accuracy.c >/dev/null 2>&1 && \
+	    if cmp -s $$d/validation.md docs/validation.md && cmp -s $$d/model_accuracy.c api/model_accuracy.c; \
+	    then echo "[  PASSED  ] 1 test(s)."; rm -rf $$d; \
+	    else echo "[  FAILED  ] 1 test(s), listed below:"; \
+	         echo "[  FAILED  ] validation-current-test: docs/validation.md or api/model_accuracy.c is stale: run make validate"; \
+	         rm -rf $$d; exit 1; fi; \
+	else echo "validation-current-test: skipped (no $(SHARED)/data/fukuchi2018_wbds)"; fi
+TEST_TARGETS += validation-current-test
 
 # ---- benchmark -----------------------------------------------------------
 BENCH_BIN := $(BUILD)/tests/bench_core

@@ -192,7 +192,8 @@ static void render_json(gp_strbuf *b, const gp_api_request *req, const gp_zhao_r
     gp_strbuf_printf(b, "\"model\":{\"name\":\"%s\",\"version\":\"%s\",", m->name, m->version);
     if (m->takes_zhao_options)
         gp_strbuf_printf(b, "\"variant\":\"%s\",", variant_name(req->options.variant));
-    gp_strbuf_printf(b, "\"summary\":\"%s\",\"band_level\":", m->summary);
+    gp_strbuf_printf(b, "\"summary\":\"%s\",\"accuracy\":\"%s\",\"band_level\":", m->summary,
+                     gp_api_model_accuracy(req->model));
     if (r->band_level > 0.0)
         sb_num(b, r->band_level, 17);
     else

@@ -465,9 +465,10 @@ gp_status gp_api_models_json(char *buf, size_t len)
         const gp_model *m = gp_model_get((gp_model_id)i);
         used += (size_t)snprintf(buf + used, len - used,
                                  "%s{\"name\":\"%s\",\"version\":\"%s\",\"default\":%s,"
-                                 "\"summary\":\"%s\"}",
+                                 "\"summary\":\"%s\",\"accuracy\":\"%s\"}",
                                  i ? "," : "", m->name, m->version,
-                                 i == GP_MODEL_DEFAULT ? "true" : "false", m->summary);
+                                 i == GP_MODEL_DEFAULT ? "true" : "false", m->summary,
+                                 gp_api_model_accuracy((gp_model_id)i));
     }
     if (used < len)
         used += (size_t)snprintf(buf + used, len - used, "]");

@@ -172,8 +172,12 @@ void gp_api_variants(char *buf, size_t len, int json);
  *  NUL-terminates buf (truncating). */
 void gp_api_models(char *buf, size_t len);
 
+/** One sentence: how accurate model id was in the validation report
+ *  (api/model_accuracy.c, written by `make validate`); "" if unknown. */
+const char *gp_api_model_accuracy(gp_model_id id);
+
 /** The model table as a JSON array of {name, version, default, summary}
- *  (GET /v1/version "models"); GP_ESIZE if it did not fit. */
+ *  and accuracy (GET /v1/version "models"); GP_ESIZE if it did not fit. */
 gp_status gp_api_models_json(char *buf, size_t len);
 
 /**

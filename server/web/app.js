@@ -570,7 +570,7 @@
       model = v.model;
       var row = (v.models || []).filter(function (m) { return m['default']; })[0];
       $('model-line').textContent = 'Model ' + model.name + ' ' + model.version +
-        (row ? ' \u2014 ' + row.summary : '') + ' \u00b7 service ' +
+        (row ? ' \u2014 ' + row.summary + ' ' + row.accuracy : '') + ' \u00b7 service ' +
         v.service + ' ' + v.version + ' \u00b7 API ' + v.api_version;
       FIELDS.forEach(showHint);
       document.body.setAttribute('data-ready', '1');

@@ -252,6 +252,8 @@ static void test_render_json(void **state)
     assert_string_equal(json_string_value(json_object_get(model, "version")),
                         GP_REFERENCE_MODEL_VERSION);
     assert_true(json_real_value(json_object_get(model, "band_level")) == GP_REF_BAND_LEVEL);
+    /* how accurate it was, from the generated report (api/model_accuracy.c) */
+    assert_non_null(strstr(json_string_value(json_object_get(model, "accuracy")), "normative mean"));
     assert_true(json_real_value(json_object_get(json_object_get(j, "input"), "leg_length_m")) ==
                 r.input.leg_length_m); /* round-trips exactly */
     json_t *series = json_object_get(j, "series");
