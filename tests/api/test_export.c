@@ -344,6 +344,19 @@ static void test_fhir(void **state)
     free(out);
 }
 
+/** The export of a request in a format (no patient, epoch instant). */
+static char *export_of(const char *req, gp_export_format format, size_t *len)
+{
+    gp_api_request r = parse_ok(req);
+    gp_export_request ex;
+    memset(&ex, 0, sizeof ex);
+    ex.format = format;
+    char *out;
+    gp_api_error e;
+    assert_int_equal(gp_export_run(&r, &ex, &out, len, &e), GP_OK);
+    return out;
+}
+
 /* Index of a tab-separated label in the .sto header row, or -1. */
 static int sto_col(const char *labels, const char *name)
 {
@@ -367,14 +380,8 @@ static int sto_col(const char *labels, const char *name)
 static void test_sto_bands(void **state)
 {
     (void)state;
-    gp_api_request r = parse_ok(REQ);
-    gp_export_request ex;
-    memset(&ex, 0, sizeof ex);
-    ex.format = GP_EXPORT_STO;
-    char *out;
     size_t len;
-    gp_api_error e;
-    assert_int_equal(gp_export_run(&r, &ex, &out, &len, &e), GP_OK);
+    char *out = export_of(REQ, GP_EXPORT_STO, &len);
     /* time, 7 + 7, 2 ankle angles, and two edges of each of those 16 */
     assert_non_null(strstr(out, "\nnColumns=49\n"));
     char *labels = strstr(out, "endheader\n") + strlen("endheader\n");
@@ -416,14 +423,8 @@ static void test_sto_bands(void **state)
 static void test_fhir_bands(void **state)
 {
     (void)state;
-    gp_api_request r = parse_ok(REQ);
-    gp_export_request ex;
-    memset(&ex, 0, sizeof ex);
-    ex.format = GP_EXPORT_FHIR;
-    char *out;
     size_t len;
-    gp_api_error e;
-    assert_int_equal(gp_export_run(&r, &ex, &out, &len, &e), GP_OK);
+    char *out = export_of(REQ, GP_EXPORT_FHIR, &len);
     json_t *b = json_loadb(out, len, JSON_REJECT_DUPLICATES, NULL);
     assert_non_null(b);
     size_t nobs = 0, i;
