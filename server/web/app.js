@@ -28,7 +28,9 @@
     { id: 'knee-moment', title: 'Knee extensor moment', yLabel: 'Moment', base: 'knee_extensor_moment', kind: 'moment' },
     { id: 'ankle-moment', title: 'Ankle plantarflexor moment', yLabel: 'Moment', base: 'ankle_plantarflexor_moment', kind: 'moment' },
     { id: 'grf-vertical', title: 'Vertical ground reaction force', yLabel: 'Force', base: 'grf_vertical', kind: 'force' },
-    { id: 'grf-anterior', title: 'Anterior\u2013posterior GRF', yLabel: 'Force', base: 'grf_anterior', kind: 'force' }
+    { id: 'grf-anterior', title: 'Anterior\u2013posterior GRF', yLabel: 'Force', base: 'grf_anterior', kind: 'force' },
+    /* only where the model predicts it (reference) */
+    { id: 'ankle-angle', title: 'Ankle dorsiflexion angle', yLabel: 'Angle', base: 'ankle_dorsiflexion', kind: 'angle' }
   ];
 
   var ranges = null;       /* /v1/version "inputs" */
@@ -156,7 +158,7 @@
         render();
         var warn = (r.doc.warnings || []).map(function (w) { return w.message; }).join(' ');
         status(warn ? 'Warning: ' + warn
-                    : 'Predicted: ' + PLOTS.length + ' plots, ' + r.doc.options.samples + ' samples each.');
+                    : 'Predicted: ' + plots.length + ' plots, ' + r.doc.options.samples + ' samples each.');
         setExports(true);
         if (measured) compare();
         if (focusResults) {
@@ -181,7 +183,7 @@
     var markers = [{ x: ev.right_toe_off * 100, label: 'R TO' }, { x: ev.left_toe_off * 100, label: 'L TO' }];
     var host = $('plots');
     host.textContent = '';
-    plots = PLOTS.map(function (p) {
+    plots = PLOTS.filter(function (p) { return s.left[p.base + '_' + suffix(p.kind, n)]; }).map(function (p) {
       var key = p.base + '_' + suffix(p.kind, n);
       var unit = prettyUnit(doc.units[key]);
       var fig = document.createElement('figure');
@@ -225,6 +227,10 @@
       return { handle: h, out: out, series: series, overlays: overlays, unit: unit, x: x };
     });
     $('legend-measured').className = 'mkey' + (plots.some(function (p) { return p.overlays.length; }) ? ' on' : '');
+    $('legend-band').className = 'mkey' + (doc.model.band_level ? ' on' : '');
+    if (doc.model.band_level) $('band-level').textContent = String(Math.round(doc.model.band_level * 100));
+    $('hip-note').textContent = doc.model.name === 'zhao2026' ? 'thigh from the vertical (the model\u2019s pelvis is upright)'
+      : 'thigh relative to the pelvis, as gait labs report it';
     fillPrintHead();
     if (cursorIndex >= x.length) cursorIndex = -1;
     if (cursorIndex >= 0) setCursor(cursorIndex);

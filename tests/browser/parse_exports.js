@@ -68,8 +68,11 @@ function checkFhirStructure(b, opt) {
   const cs = b.entry.find((e) => e.resource.resourceType === 'CodeSystem').resource;
   const codes = new Set(cs.concept.map((c) => c.code));
   const obs = b.entry.filter((e) => e.resource.resourceType === 'Observation').map((e) => e.resource);
-  ok(obs.length === 16, 'one Observation per series (16), got ' + obs.length);
   const report = b.entry.find((e) => e.resource.resourceType === 'DiagnosticReport').resource;
+  // zhao2026: 7 series per side and 2 totals; the reference model adds the ankle angles
+  const zhao = /model zhao2026 /.test(report.conclusion);
+  const nobs = zhao ? 16 : 18;
+  ok(obs.length === nobs, 'one Observation per series (' + nobs + '), got ' + obs.length);
   ok(report.result.length === obs.length, 'the report lists every Observation');
   report.result.forEach((r) => ok(byUrl[r.reference] && byUrl[r.reference].resourceType === 'Observation', 'result ' + r.reference + ' resolves'));
   ok(report.code.coding[0].system === cs.url && codes.has(report.code.coding[0].code), 'report code from the CodeSystem');
@@ -88,6 +91,18 @@ function checkFhirStructure(b, opt) {
     ok(data.length === opt.samples, c.code + ': ' + data.length + ' samples');
     data.forEach((v) => ok(/^-?\d+(\.\d+)?$/.test(v), 'decimal ' + v));
     periods.add(sd.period);
+    // a model with bands: the lower and upper edge as two components, the value between them
+    if (!zhao) {
+      ok(o.component && o.component.length === 2, c.code + ': two band components');
+      const edge = o.component.map((k) => k.valueSampledData.data.split(' ').map(Number));
+      o.component.forEach((k, e) => {
+        const kc = k.code.coding[0];
+        ok(kc.system === cs.url && codes.has(kc.code) && kc.code === c.code + (e ? '-band-upper' : '-band-lower'),
+          'band code ' + kc.code);
+        ok(edge[e].length === opt.samples, kc.code + ' samples');
+      });
+      data.forEach((v, i) => ok(edge[0][i] <= Number(v) && Number(v) <= edge[1][i], c.code + ' inside its band at ' + i));
+    } else ok(!o.component, c.code + ': no components without bands');
   });
   ok(periods.size === 1, 'one sampling period');
   const names = obs.map((o) => o.code.coding[0].code);

@@ -27,8 +27,9 @@ const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
 const FLAGS = ['--headless', '--no-sandbox', '--disable-gpu', '--no-first-run',
   '--disable-background-networking', '--disable-component-update', '--disable-sync'];
 const SAMPLES = 101;
+// the default (reference) model's plots: the Zhao model's seven and the ankle angle
 const PLOT_IDS = ['hip-angle', 'knee-angle', 'hip-moment', 'knee-moment', 'ankle-moment',
-  'grf-vertical', 'grf-anterior'];
+  'grf-vertical', 'grf-anterior', 'ankle-angle'];
 const TABLET = { width: 768, height: 1024 };
 const DESKTOP = { width: 1440, height: 900 };
 
@@ -105,7 +106,8 @@ async function submitAndWait(page) {
   const resp = page.waitForResponse((r) => r.url().includes('/v1/predictions?') && !r.url().includes('format='));
   await page.click('#predict');
   const r = await resp;
-  await page.waitForFunction(() => document.querySelectorAll('#plots figure polyline.curve').length === 14);
+  await page.waitForFunction((n) => document.querySelectorAll('#plots figure polyline.curve').length === n,
+    2 * PLOT_IDS.length);
   return r;
 }
 
@@ -194,7 +196,7 @@ async function main() {
       assert(resp.url().includes('leg_length_cm=92') && resp.url().includes('body_mass_kg=72') &&
         resp.url().includes('cadence_steps_per_min=110'), 'sent in the chosen units: ' + resp.url());
       const plots = await plotCounts(page);
-      assert(plots.length === 7, 'plots: ' + plots.length);
+      assert(plots.length === PLOT_IDS.length, 'plots: ' + plots.length);
       plots.forEach((p, i) => {
         assert(p.id === 'plot-' + PLOT_IDS[i], 'plot id ' + p.id);
         assert(p.curves.length === 2 && p.curves.every((c) => c === SAMPLES), p.id + ' points ' + p.curves);
@@ -404,7 +406,7 @@ async function main() {
     await check('desktop_layout', async () => {
       await page.setViewportSize(DESKTOP);
       const plots = await plotCounts(page);
-      assert(plots.length === 7 && plots.every((p) => p.curves.every((c) => c === SAMPLES)), 'plots');
+      assert(plots.length === PLOT_IDS.length && plots.every((p) => p.curves.every((c) => c === SAMPLES)), 'plots');
       const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
       assert(overflow <= 0, 'horizontal overflow ' + overflow);
       await shot(page, 'desktop-results.png', true);
