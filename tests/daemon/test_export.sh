@@ -54,10 +54,15 @@ t_sto() {
     http GET "/v1/predictions?$Q&format=sto" && status_is 200 || return 1
     header Content-Disposition | grep -q 'filename="gaitpredict.sto"' &&
         [ "$(header Cache-Control)" = no-store ] || return 1
-    sed -n 2,5p "$T/body" | tr '\n' ' ' | grep -q '^version=1 nRows=11 nColumns=15 inDegrees=yes $' || return 1
+    # the default model: time, 7 + 7, the ankle angles, and both band edges of those 16
+    sed -n 2,5p "$T/body" | tr '\n' ' ' | grep -q '^version=1 nRows=11 nColumns=49 inDegrees=yes $' || return 1
     n=$(sed '1,/^endheader$/d' "$T/body" | wc -l)
     [ "$n" -eq 12 ] || { echo "rows+labels $n"; return 1; }
     sed '1,/^endheader$/d' "$T/body" | head -1 | cut -f1-3 | grep -q "^time	hip_flexion_r	knee_angle_r$" &&
+        sed '1,/^endheader$/d' "$T/body" | awk -F'\t' 'NF != 49 { exit 1 }' || return 1
+    # zhao2026: the original 15 columns
+    http GET "/v1/predictions?$Q&format=sto&model=zhao2026" && status_is 200 || return 1
+    sed -n 2,5p "$T/body" | tr '\n' ' ' | grep -q '^version=1 nRows=11 nColumns=15 inDegrees=yes $' &&
         sed '1,/^endheader$/d' "$T/body" | awk -F'\t' 'NF != 15 { exit 1 }'
 }
 t_fhir() {
@@ -65,7 +70,7 @@ t_fhir() {
         header Content-Type | grep -q '^application/fhir+json' || return 1
     body_has '"resourceType":"Bundle"' && body_has '"resourceType":"DiagnosticReport"' &&
         body_has '"subject":{"reference":"Patient/p-9"}' &&
-        [ "$(grep -o '"resourceType":"Observation"' "$T/body" | wc -l)" -eq 16 ] &&
+        [ "$(grep -o '"resourceType":"Observation"' "$T/body" | wc -l)" -eq 18 ] &&
         body_has '"system":"http://unitsofmeasure.org","code":"N.m"' || return 1
     http GET "/v1/predictions?$Q" -H 'Accept: application/fhir+json' && status_is 200 &&
         body_has '"resourceType":"Bundle"' && ! body_has '"subject"'
