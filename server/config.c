@@ -52,6 +52,11 @@ static const struct opt {
      "-1 (a quarter of the free space, at most 1 GiB)",
      "bytes of cached response bodies kept (least recently used evicted); 0 = no bound; "
      "-1: a quarter of the space free for the cache at start, at most 1073741824"},
+    /* the admission rule: server/gp_door.h, docs/api.md ("Cache") */
+    {"cache-min-uses", "GAITPREDICT_CACHE_MIN_USES", O_UINT,
+     offsetof(gp_server_config, cache_min_uses), 1, 16, "2",
+     "store a computed prediction (disk and memory) only from the N-th ask for it on, as "
+     "nginx's proxy_cache_min_uses; 1: store every one (one-off inputs cost disk writes)"},
     {"hot-cache-bytes", "GAITPREDICT_HOT_CACHE_BYTES", O_SIZE,
      offsetof(gp_server_config, hot_cache_bytes), 0, 1LL << 40, "33554432",
      "memory for the hottest responses in front of the database; 0 = off"},
@@ -231,6 +236,7 @@ enum gp_config_result gp_config_parse(int argc, char **argv, gp_server_config *c
         .max_connections = 1024,
         .cache_max_rows = 100000,
         .cache_max_bytes = -1, /* automatic: gp_db_auto_max_bytes */
+        .cache_min_uses = 2, /* the second ask stores: a one-off is never written */
         .hot_cache_bytes = 32 * 1024 * 1024,
         .busy_timeout_ms = 2000,
         .connection_timeout_s = 30,

@@ -33,6 +33,7 @@ typedef struct gp_server_config {
     unsigned max_connections;
     long long cache_max_rows;
     long long cache_max_bytes;   /**< body bytes in the cache; 0 none, -1 automatic (gp_db.h) */
+    unsigned cache_min_uses;     /**< a miss is stored from its key's N-th ask (gp_door.h) */
     size_t hot_cache_bytes;      /**< in-memory LRU of hot bodies; 0 = off */
     int busy_timeout_ms;
     unsigned connection_timeout_s;
@@ -110,6 +111,8 @@ typedef struct gp_metrics {
     atomic_ullong latency_count;
     atomic_ullong latency_sum_us;
     atomic_ullong cache_hits, cache_misses, cache_errors, not_modified;
+    /** misses not stored: their key had fewer than cache_min_uses asks */
+    atomic_ullong cache_writes_deferred;
 } gp_metrics;
 
 /* ---- the server --------------------------------------------------------- */
@@ -118,6 +121,9 @@ typedef struct gp_server {
     const gp_server_config *cfg;
     gp_db *db;
     gp_hot *hot; /**< NULL when --hot-cache-bytes is 0 */
+    /** asks per cache key (gp_door.h); NULL when --cache-min-uses is 1
+     *  (every miss stored, nothing counted) */
+    struct gp_door *door;
     gp_metrics metrics;
     atomic_int inflight; /**< requests between first callback and completion */
     /** Bytes of request-body buffers held by all requests together; bounded

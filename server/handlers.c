@@ -15,6 +15,7 @@
 #include "gp_api.h"
 #include "gp_api_ren.h"
 #include "gp_api_sim.h"
+#include "gp_door.h"
 #include "gp_lab_http.h"
 #include "gp_jobs.h"
 #include "gp_security.h"
@@ -42,6 +43,25 @@ static long long wall_ms(void)
     struct timespec ts;
     clock_gettime(CLOCK_REALTIME, &ts);
     return (long long)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
+
+/* A computed body into memory as a hit will serve it: JSON says
+ * "cached":true there (gp_api_mark_cached, on a copy: the miss's response
+ * says false). */
+static void hot_put_computed(gp_hot *hot, const char *key, gp_api_format fmt, const char *body,
+                             size_t len)
+{
+    if (fmt != GP_API_FORMAT_JSON) {
+        gp_hot_put(hot, key, body, len);
+        return;
+    }
+    char *copy = malloc(len + 1);
+    if (copy == NULL)
+        return; /* only a cache: the next ask reads SQLite */
+    memcpy(copy, body, len);
+    copy[len] = '\0';
+    gp_hot_put(hot, key, copy, gp_api_mark_cached(copy, len));
+    free(copy);
 }
 
 static enum MHD_Result predict(gp_server *s, gp_req *r, struct MHD_Connection *conn,
@@ -104,7 +124,8 @@ static enum MHD_Result predict(gp_server *s, gp_req *r, struct MHD_Connection *c
         r->cache = "hit";
         if (fmt == GP_API_FORMAT_JSON)
             len = gp_api_mark_cached(body, len);
-        /* Asked for twice: keep it in memory (a one-off miss never is). */
+        /* Asked for twice: keep it in memory (a one-off miss never is; a
+         * miss admitted by the doorkeeper below is its second ask or later). */
         gp_hot_put(s->hot, key, body, len);
         const char *const hdr[] = {MHD_HTTP_HEADER_ETAG, etag, MHD_HTTP_HEADER_CACHE_CONTROL,
                                    cache_control, "X-Cache", "hit",
@@ -123,12 +144,27 @@ static enum MHD_Result predict(gp_server *s, gp_req *r, struct MHD_Connection *c
             gp_log(s, GP_LOG_ERROR, "event=predict_failed %s", e.message);
         return api_error(r, conn, &e);
     }
-    if (gp_db_put(s->db, key, model_version, body, len, dberr, sizeof dberr) !=
-        GP_DB_OK) {
+    /* The admission rule (--cache-min-uses N, gp_door.h): stored only from
+     * this key's N-th ask on, so that one-off inputs cost no disk write. A
+     * collision in the doorkeeper's table can only delay a store or admit
+     * one an ask early, never serve wrong bytes: lookups above are by the
+     * full key string. */
+    unsigned asks = 0;
+    const int admit =
+        s->door == NULL || (asks = gp_door_ask(s->door, key)) >= s->cfg->cache_min_uses;
+    if (!admit) {
+        atomic_fetch_add(&s->metrics.cache_writes_deferred, 1);
+    } else if (gp_db_put(s->db, key, model_version, body, len, dberr, sizeof dberr) !=
+               GP_DB_OK) {
         atomic_fetch_add(&s->metrics.cache_errors, 1);
         r->cache = "error";
         gp_log(s, GP_LOG_WARN, "event=cache_error op=put %s", dberr);
     }
+    /* Admitted on its second ask or later: in memory too, so that the next
+     * ask is a memory hit rather than a read from SQLite. With N = 1 (no
+     * doorkeeper) a first-ask miss stays out of memory, as before. */
+    if (admit && asks >= 2 && s->hot != NULL)
+        hot_put_computed(s->hot, key, fmt, body, len);
     const char *const hdr[] = {MHD_HTTP_HEADER_ETAG, etag, MHD_HTTP_HEADER_CACHE_CONTROL,
                                cache_control, "X-Cache", "miss",
                                csv ? "Content-Disposition" : NULL, disposition, NULL};

@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "gp_api.h"
+#include "gp_door.h"
 #include "gp_jobs.h"
 #include "gp_security.h"
 #include "gp_server.h"
@@ -147,11 +148,19 @@ int main(int argc, char **argv)
     srv.hot = gp_hot_new(cfg.hot_cache_bytes); /* NULL (off) if 0 or no memory */
     if (cfg.hot_cache_bytes > 0 && srv.hot == NULL)
         gp_log(&srv, GP_LOG_WARN, "event=hot_cache_off reason=out_of_memory");
+    /* the admission rule's counts (gp_door.h): a fixed table, made once */
+    if (cfg.cache_min_uses > 1) {
+        srv.door = gp_door_new(GP_DOOR_SLOTS_LOG2);
+        if (srv.door == NULL)
+            gp_log(&srv, GP_LOG_WARN,
+                   "event=cache_min_uses_off reason=out_of_memory every_miss_stored=1");
+    }
 
     unsigned port = 0;
     int lfd = open_listener(&cfg, &port);
     if (lfd < 0) {
         gp_hot_free(srv.hot);
+        gp_door_free(srv.door);
         gp_db_close(srv.db);
         return 1;
     }
@@ -163,6 +172,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "gaitpredictd: out of memory rendering the FHIR CodeSystem\n");
         close(lfd);
         gp_hot_free(srv.hot);
+        gp_door_free(srv.door);
         gp_db_close(srv.db);
         return 1;
     }
@@ -181,6 +191,8 @@ int main(int argc, char **argv)
         gp_jobs_stop(&srv);
         gp_guard_stop(&srv);
         gp_security_fini(&srv);
+        gp_hot_free(srv.hot);
+        gp_door_free(srv.door);
         gp_db_close(srv.db);
         free(srv.fhir_codesystem);
         return sec_rc;
@@ -213,6 +225,7 @@ int main(int argc, char **argv)
         gp_jobs_stop(&srv);
         gp_guard_stop(&srv);
         gp_hot_free(srv.hot);
+        gp_door_free(srv.door);
         gp_db_close(srv.db);
         free(srv.fhir_codesystem);
         return 1;
@@ -228,11 +241,11 @@ int main(int argc, char **argv)
     gp_log(&srv, GP_LOG_INFO,
            "event=listening bind=%s port=%u db=%s threads=%u max_body_bytes=%zu "
            "max_connections=%u cache_max_rows=%lld cache_max_bytes=%lld model=%s/%s "
-           "cache_rows=%lld",
+           "cache_rows=%lld cache_min_uses=%u",
            cfg.bind, port, cfg.db_path, cfg.threads, cfg.max_body_bytes, cfg.max_connections,
            cfg.cache_max_rows, gp_db_max_bytes(srv.db), gp_model_get(GP_MODEL_DEFAULT)->name,
            cfg.key_model_version ? cfg.key_model_version : gp_model_get(GP_MODEL_DEFAULT)->version,
-           gp_db_rows(srv.db));
+           gp_db_rows(srv.db), srv.door != NULL ? cfg.cache_min_uses : 1u);
 
     int sig = 0;
     while (sigwait(&sigs, &sig) != 0)
@@ -252,6 +265,7 @@ int main(int argc, char **argv)
     gp_guard_stop(&srv); /* after MHD: it has notified every connection closed */
     gp_jobs_stop(&srv); /* cancel running solves (rows back to queued), join workers */
     gp_hot_free(srv.hot);
+    gp_door_free(srv.door);
     gp_db_close(srv.db);
     gp_security_fini(&srv);
     free(srv.fhir_codesystem); /* after MHD_stop_daemon: no response holds it */

@@ -47,7 +47,8 @@ TEST_TARGETS += daemon-test
 SAN_TEST_TARGETS += daemon-test
 
 # Unit tests of the daemon's own pieces that need no daemon (tests/server).
-SERVER_UNIT_BIN := $(BUILD)/tests/server/test_log $(BUILD)/tests/server/test_client_addr
+SERVER_UNIT_BIN := $(BUILD)/tests/server/test_log $(BUILD)/tests/server/test_client_addr \
+    $(BUILD)/tests/server/test_door
 $(BUILD)/tests/server/test_log: $(BUILD)/tests/server/test_log.o $(BUILD)/server/log.o
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ -o $@ -lcmocka
@@ -55,6 +56,10 @@ $(BUILD)/tests/server/test_client_addr: $(BUILD)/tests/server/test_client_addr.o
     $(BUILD)/server/client_addr.o
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ -o $@ -lmicrohttpd -lcmocka
+# the cache's doorkeeper (server/gp_door.h)
+$(BUILD)/tests/server/test_door: $(BUILD)/tests/server/test_door.o $(BUILD)/server/door.o
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $^ -o $@ -lpthread -lcmocka
 $(BUILD)/tests/server/%.o: ALL_CFLAGS += -Iserver
 .PHONY: server-unit-test
 server-unit-test: $(SERVER_UNIT_BIN)

@@ -70,6 +70,10 @@ spec:
               value: "1024"
             - name: GAITPREDICT_CACHE_MAX_ROWS
               value: "100000"
+            # each replica stores a prediction from its second ask on, so
+            # one-off inputs cost no disk write (docs/api.md "Cache")
+            - name: GAITPREDICT_CACHE_MIN_USES
+              value: "2"
             - name: GAITPREDICT_LOG_LEVEL
               value: info
             # The shared stores (docs/security.md "Stores"): patient records,

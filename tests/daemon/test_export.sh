@@ -100,10 +100,27 @@ t_export_errors() {
         status_is 422 && body_has 'between 60 and 120 cm'
 }
 t_exports_not_cached() {
-    before=$(sqlite3 "$DB" 'SELECT count(*) FROM cache')
-    http GET '/v1/predictions?leg_length_cm=91&body_mass_kg=71&cadence_steps_per_min=111&format=fhir' &&
-        status_is 200 && [ -z "$(header X-Cache)" ] || return 1
-    [ "$(sqlite3 "$DB" 'SELECT count(*) FROM cache')" = "$before" ]
+    # asked twice: with the default --cache-min-uses 2 a prediction's second
+    # ask is the one stored, so only a second ask could store an export
+    for ask in 1 2; do
+        http GET '/v1/predictions?leg_length_cm=91&body_mass_kg=71&cadence_steps_per_min=111&format=fhir' &&
+            status_is 200 && [ -z "$(header X-Cache)" ] || return 1
+    done
+    # then the same inputs as JSON, twice: stored. The write-behind thread
+    # stores rows in the order they came, so once the JSON row is in, a row
+    # of the exports would be too: the inputs' only row is the JSON one.
+    for ask in 1 2; do
+        http GET '/v1/predictions?leg_length_cm=91&body_mass_kg=71&cadence_steps_per_min=111' &&
+            status_is 200 || return 1
+    done
+    n() { sqlite3 "$DB" "SELECT count(*) FROM cache WHERE instr(key, 'body_mass_kg=71;') > 0 $1"; }
+    i=0
+    while [ $i -lt 100 ] && [ "$(n "AND instr(key, 'format=json;') > 0")" = 0 ]; do
+        sleep 0.05
+        i=$((i + 1))
+    done
+    [ "$(n "AND instr(key, 'format=json;') > 0")" = 1 ] && [ "$(n '')" = 1 ] ||
+        { sqlite3 "$DB" "SELECT key FROM cache WHERE instr(key, 'body_mass_kg=71;') > 0"; return 1; }
 }
 
 t_opensim_model() {

@@ -10,6 +10,12 @@ here=$(dirname "$0")
 Q='leg_length_cm=92&body_mass_kg=72&cadence_steps_per_min=110&samples=11'
 J='{"leg_length_cm":92,"body_mass_kg":72,"cadence_steps_per_min":110,"samples":11}'
 JSON='Content-Type: application/json'
+# The cache tests here are about the store itself (a miss written, then a
+# hit from SQLite, across a restart, under a lock, one row for 32 at once):
+# every daemon stores its first ask (--cache-min-uses 1). The default rule,
+# a first ask not stored, has its own tests (test_cache_admission.sh).
+GAITPREDICT_CACHE_MIN_USES=1
+export GAITPREDICT_CACHE_MIN_USES
 
 rows() { sqlite3 "$DB" 'SELECT count(*) FROM cache'; }
 

@@ -12,6 +12,11 @@ here=$(dirname "$0")
 
 Q='leg_length_m=0.89&body_mass_kg=74.3&cadence_steps_per_min=113&samples=11'
 JSON='Content-Type: application/json'
+# Hits from SQLite and from memory are told apart here (a second ask from
+# SQLite, a third from memory): the daemon stores a first ask
+# (--cache-min-uses 1), as the rule was before test_cache_admission.sh's.
+GAITPREDICT_CACHE_MIN_USES=1
+export GAITPREDICT_CACHE_MIN_USES
 
 vary_accept() { [ "$(header Vary)" = Accept ] || { echo "Vary: '$(header Vary)'"; return 1; }; }
 no_vary() { [ -z "$(header Vary)" ] || { echo "unexpected Vary: $(header Vary)"; return 1; }; }

@@ -109,16 +109,21 @@ else
     gp_fail "both daemons answered (each daemon's /metrics)" "A=$pred_a B=$pred_b, want both >= 1 and sum $REQUESTS"
 fi
 
+# Each replica computes the URL twice, then serves it from its own cache:
+# with the default --cache-min-uses 2 the first ask is not stored, the
+# second is (one replica's row never serves the other). So 2 misses each
+# (1 for a replica that got one request).
 gp_run "both access logs show predictions, each replica with its own cache"
 la=$(grep -c 'event=access method=GET path=/v1/predictions status=200' "$T/a.log")
 lb=$(grep -c 'event=access method=GET path=/v1/predictions status=200' "$T/b.log")
 ma=$(grep -c 'path=/v1/predictions status=200 .*cache=miss' "$T/a.log")
 mb=$(grep -c 'path=/v1/predictions status=200 .*cache=miss' "$T/b.log")
-if [ "$la" -ge 1 ] && [ "$lb" -ge 1 ] && [ "$ma" -eq 1 ] && [ "$mb" -eq 1 ]; then
-    gp_pass "both access logs show predictions ($la and $lb lines), one miss each then hits"
+wa=$((la < 2 ? la : 2)) wb=$((lb < 2 ? lb : 2))
+if [ "$la" -ge 1 ] && [ "$lb" -ge 1 ] && [ "$ma" -eq "$wa" ] && [ "$mb" -eq "$wb" ]; then
+    gp_pass "both access logs show predictions ($la and $lb lines), two misses each then hits"
 else
     gp_fail "both access logs show predictions, each replica with its own cache" \
-        "lines A=$la B=$lb misses A=$ma B=$mb (want >=1, >=1, 1, 1)"
+        "lines A=$la B=$lb misses A=$ma B=$mb (want >=1, >=1, $wa, $wb)"
 fi
 
 gp_run "proxy headers: X-Cache passes through, one nosniff, HSTS"

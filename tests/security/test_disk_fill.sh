@@ -21,12 +21,15 @@ F="$T/vol"
 ns() { nsenter -t "$PID" -m "$@"; }
 health_field() { sed -n "s/.*\"$1\":\"*\([^\",}]*\).*/\1/p" "$T/body"; }
 
+# --cache-min-uses 1: the flood asks for each prediction once, and what is
+# tested is the byte bound on what the cache stores (with the default 2
+# nothing of it would be stored at all)
 t_start_on_small_volume() {
     mkdir -p "$F"
     RUN=$((RUN + 1))
     LOG="$T/daemon.$RUN.log"
     unshare -m --propagation private sh -c \
-        'mount -t tmpfs -o size="$3"m gp-fill "$1" && exec "$2" --bind 127.0.0.1 --port 0 --threads 2 --db "$1/cache.sqlite"' \
+        'mount -t tmpfs -o size="$3"m gp-fill "$1" && exec "$2" --bind 127.0.0.1 --port 0 --threads 2 --db "$1/cache.sqlite" --cache-min-uses 1' \
         sh "$F" "$GAITPREDICTD" "$MIB" 2>"$LOG" &
     PID=$!
     i=0

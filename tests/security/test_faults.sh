@@ -8,6 +8,13 @@ here=$(dirname "$0")
 : "${GAITPREDICTD:?set GAITPREDICTD to the daemon binary}"
 GAITPREDICTD=$(cd "$(dirname "$GAITPREDICTD")" && pwd)/$(basename "$GAITPREDICTD") # nsenter changes directory
 
+# The cache faults here are about the store itself (rows written by one ask
+# each, then damaged or moved aside; puts failing on a full disk): every
+# daemon stores its first ask (--cache-min-uses 1). The default rule has its
+# own tests (tests/daemon/test_cache_admission.sh).
+GAITPREDICT_CACHE_MIN_USES=1
+export GAITPREDICT_CACHE_MIN_USES
+
 JSON='Content-Type: application/json'
 RDB="$T/gaitpredict-records.sqlite"
 REC='"leg_length_cm":92,"body_mass_kg":72,"cadence_steps_per_min":110,"samples":5'

@@ -80,6 +80,8 @@ GP_DAEMON_WANT_PORT=$(gp_free_port) gp_start_daemon "$T" d --threads "$DTHREADS"
 DPID=$GP_DAEMON_PID
 DPORT=$GP_DAEMON_PORT
 URL="http://127.0.0.1:$DPORT/v1/predictions?$Q"
+# the default --cache-min-uses 2: the first ask is computed and not stored,
+# the second computed and stored (on disk and in memory), the third a hit
 curl -s -o "$T/response.json" -D "$T/response.hdr" "$URL" || die "first request failed"
 curl -s -o /dev/null "$URL"
 grep -qi '^x-cache: hit' <(curl -s -D - -o /dev/null "$URL") || die "a repeated request is not a cache hit"
@@ -120,6 +122,7 @@ cmp -s <(curl -s "$NURL") "$T/response.json" || die "nginx does not serve the sa
 # ---- the three runs --------------------------------------------------------------
 LOAD0=$(cut -d' ' -f1-3 /proc/loadavg)
 hits0=$(gp_metric "$DPORT" gaitpredict_cache_hits_total)
+def0=$(gp_metric "$DPORT" gaitpredict_cache_writes_deferred_total)
 hot0=$(gp_metric "$DPORT" gaitpredict_hot_cache_hits_total)
 miss0=$(gp_metric "$DPORT" gaitpredict_cache_misses_total)
 run_wrk hit "$URL"
@@ -131,6 +134,7 @@ H_HWM=$(vm "$DPID" VmHWM)
 run_wrk miss "http://127.0.0.1:$DPORT/" -s "$HERE/miss.lua"
 M_RPS=$RPS M_P50=$P50 M_P99=$P99 M_BAD=$NON2XX M_SE=$SOCKERR M_N=$REQS
 miss2=$(gp_metric "$DPORT" gaitpredict_cache_misses_total)
+def2=$(gp_metric "$DPORT" gaitpredict_cache_writes_deferred_total)
 hits2=$(gp_metric "$DPORT" gaitpredict_cache_hits_total)
 M_HWM=$(vm "$DPID" VmHWM)
 ROWS=$(gp_metric "$DPORT" gaitpredict_cache_rows)
@@ -151,7 +155,7 @@ printf '%-26s %12.0f %10.3f %10.3f %10s %9s  %s\n' "(a) daemon, cache hits" "$H_
 printf '%-26s %12.0f %10.3f %10.3f %10s %9s  %s\n' "(b) daemon, cache misses" "$M_RPS" "$M_P50" "$M_P99" "$M_N" "$M_BAD" "$M_SE"
 printf '%-26s %12.0f %10.3f %10.3f %10s %9s  %s\n' "(c) nginx, static file" "$N_RPS" "$N_P50" "$N_P99" "$N_N" "$N_BAD" "$N_SE"
 echo
-echo "cache counters during (a): $((hits1 - hits0)) hits ($((${hot1:-0} - ${hot0:-0})) from memory); during (b): $((miss2 - miss0)) misses, $((hits2 - hits1)) hits"
+echo "cache counters during (a): $((hits1 - hits0)) hits ($((${hot1:-0} - ${hot0:-0})) from memory); during (b): $((miss2 - miss0)) misses ($((${def2:-0} - ${def0:-0})) not stored: first asks), $((hits2 - hits1)) hits"
 echo "cache after (b): $ROWS rows, ${DB_MB} MB on disk (--cache-max-rows $CACHE_ROWS)"
 R_H=$(pct "$H_RPS" "$N_RPS")
 R_M=$(pct "$M_RPS" "$N_RPS")

@@ -19,8 +19,10 @@ T=$(mktemp -d "${TMPDIR:-/tmp}/gp-profile.XXXXXX")
 PID=""
 cleanup() { [ -n "$PID" ] && kill "$PID" 2>/dev/null; rm -rf "$T"; }
 trap cleanup EXIT
+# --cache-min-uses 1: every miss is stored, so that the profile keeps the
+# store's share (writer_main); with the default 2 these one-off asks write nothing
 valgrind --tool=callgrind --callgrind-out-file="$T/cg.out" "$BIN" --port 0 --threads 1 \
-    --hot-cache-bytes 0 --log-level info --db "$T/cache.sqlite" >"$T/log" 2>&1 &
+    --hot-cache-bytes 0 --cache-min-uses 1 --log-level info --db "$T/cache.sqlite" >"$T/log" 2>&1 &
 PID=$!
 PORT=""
 for _ in $(seq 1 300); do
