@@ -137,6 +137,27 @@ static const char *variant_name(gp_zhao_variant v)
     return n != NULL ? n : "unknown";
 }
 
+/** v[0..n) in the unit of c, into t[0..n) (or v itself when nothing
+ *  converts): each value exactly as conv_apply gives it. */
+static const double *conv_block(enum conv c, gp_api_normalisation norm, const double *v,
+                                double *t, size_t n, double mass)
+{
+    switch (c) {
+    case C_ANGLE: gp_rad_to_deg_n(v, t, n); return t;
+    case C_MOMENT:
+        if (norm != GP_API_NORM_BODY_MASS)
+            return v;
+        gp_moment_per_kg_n(v, t, n, mass);
+        return t;
+    case C_FORCE:
+        if (norm != GP_API_NORM_BODY_MASS)
+            return v;
+        gp_force_to_percent_bw_n(v, t, n, mass);
+        return t;
+    default: return v;
+    }
+}
+
 static void json_array(gp_strbuf *b, const double *v, size_t n, enum conv c,
                        gp_api_normalisation norm, double mass)
 {
@@ -146,19 +167,36 @@ static void json_array(gp_strbuf *b, const double *v, size_t n, enum conv c,
         return;
     char *p = b->p + b->len;
     *p++ = '[';
-    for (size_t i = 0; i < n; i++) {
-        double x = conv_apply(c, norm, v[i], mass);
-        if (!isfinite(x)) {
-            b->failed = 2;
-            return;
+    double t[128]; /* converted in blocks: one call per block, not per number */
+    for (size_t i0 = 0; i0 < n; i0 += 128) {
+        const size_t m = n - i0 < 128 ? n - i0 : 128;
+        const double *x = conv_block(c, norm, v + i0, t, m, mass);
+        for (size_t i = 0; i < m; i++) {
+            const size_t len = gp_fmt_g(p, x[i], SERIES_DIGITS);
+            if (len == 0) { /* NaN or infinite: not a JSON number */
+                b->failed = 2;
+                return;
+            }
+            p += len;
+            *p++ = ','; /* the last one becomes the ']' */
         }
-        if (i)
-            *p++ = ',';
-        p += gp_fmt_g(p, x, SERIES_DIGITS);
     }
+    if (n > 0)
+        p--;
     *p++ = ']';
     *p = '\0';
     b->len = (size_t)(p - b->p);
+}
+
+/** lead "base_suffix" tail: a series' key, without printf. */
+static void put_key(gp_strbuf *b, const char *lead, const char *base, const char *suffix,
+                    const char *tail)
+{
+    gp_strbuf_put(b, lead);
+    gp_strbuf_put(b, base);
+    gp_strbuf_put(b, "_");
+    gp_strbuf_put(b, suffix);
+    gp_strbuf_put(b, tail);
 }
 
 static void json_side(gp_strbuf *b, const gp_zhao_result *r, const gp_zhao_side *s, size_t n,
@@ -167,12 +205,12 @@ static void json_side(gp_strbuf *b, const gp_zhao_result *r, const gp_zhao_side 
     gp_strbuf_put(b, "{");
     for (int i = 0; i < side_count(r); i++) {
         const char *u = conv_suffix(SIDE[i].conv, norm);
-        gp_strbuf_printf(b, "%s\"%s_%s\":", i ? "," : "", SIDE[i].base, u);
+        put_key(b, i ? ",\"" : "\"", SIDE[i].base, u, "\":");
         json_array(b, side_series(s, i), n, SIDE[i].conv, norm, mass);
         if (r->band_level > 0.0) { /* the band beside its series */
-            gp_strbuf_printf(b, ",\"%s_%s_lower\":", SIDE[i].base, u);
+            put_key(b, ",\"", SIDE[i].base, u, "_lower\":");
             json_array(b, s->lower[i], n, SIDE[i].conv, norm, mass);
-            gp_strbuf_printf(b, ",\"%s_%s_upper\":", SIDE[i].base, u);
+            put_key(b, ",\"", SIDE[i].base, u, "_upper\":");
             json_array(b, s->upper[i], n, SIDE[i].conv, norm, mass);
         }
     }
@@ -186,6 +224,10 @@ static void render_json(gp_strbuf *b, const gp_api_request *req, const gp_zhao_r
     const char *fs = conv_suffix(C_FORCE, norm);
     const size_t n = r->samples;
 
+    /* the whole document at once (~10 bytes a number, the head and the
+     * last array's worst case besides): no growing copy by copy */
+    const size_t arrays = 2 + (size_t)(2 * side_count(r) + 2) * (r->band_level > 0.0 ? 3 : 1);
+    gp_strbuf_reserve(b, arrays * n * 10 + n * (GP_FMT_G_MAX + 1) + 8192);
     gp_strbuf_put(b, CACHED_FALSE);
     gp_strbuf_printf(b, "\"api_version\":\"%s\",", GP_API_VERSION);
     const gp_model *m = model_of(req);
@@ -248,9 +290,11 @@ static void render_json(gp_strbuf *b, const gp_api_request *req, const gp_zhao_r
     gp_strbuf_put(b, "],");
 
     gp_strbuf_put(b, "\"units\":{\"cycle_fraction\":\"1\",\"time_s\":\"s\",\"phase\":\"name\"");
-    for (int i = 0; i < side_count(r); i++)
-        gp_strbuf_printf(b, ",\"%s_%s\":\"%s\"", SIDE[i].base, conv_suffix(SIDE[i].conv, norm),
-                  conv_unit(SIDE[i].conv, norm));
+    for (int i = 0; i < side_count(r); i++) {
+        put_key(b, ",\"", SIDE[i].base, conv_suffix(SIDE[i].conv, norm), "\":\"");
+        gp_strbuf_put(b, conv_unit(SIDE[i].conv, norm));
+        gp_strbuf_put(b, "\"");
+    }
     gp_strbuf_printf(b, ",\"grf_total_vertical_%s\":\"%s\",\"grf_total_anterior_%s\":\"%s\"},", fs,
               conv_unit(C_FORCE, norm), fs, conv_unit(C_FORCE, norm));
 
@@ -259,12 +303,34 @@ static void render_json(gp_strbuf *b, const gp_api_request *req, const gp_zhao_r
     gp_strbuf_put(b, ",\"time_s\":");
     json_array(b, r->time_s, n, C_NONE, norm, mass);
     gp_strbuf_put(b, ",\"phase\":[");
-    for (size_t i = 0; i < n; i++) {
-        if (i)
-            gp_strbuf_put(b, ",");
-        gp_strbuf_put(b, "\"");
-        gp_strbuf_put(b, phase_name(r->phase[i]));
-        gp_strbuf_put(b, "\"");
+    {
+        /* each name's length once per phase, not a strlen per sample */
+        const char *name[256];
+        size_t nlen[256];
+        for (size_t i = 0; i < n; i++) /* the names of the phases present */
+            name[r->phase[i]] = NULL;
+        for (size_t i = 0; i < n; i++)
+            if (name[r->phase[i]] == NULL) {
+                name[r->phase[i]] = phase_name(r->phase[i]);
+                nlen[r->phase[i]] = strlen(name[r->phase[i]]);
+            }
+        size_t need = 0;
+        for (size_t i = 0; i < n; i++)
+            need += nlen[r->phase[i]] + 3;
+        gp_strbuf_reserve(b, need);
+        if (!b->failed) {
+            char *p = b->p + b->len;
+            for (size_t i = 0; i < n; i++) {
+                if (i)
+                    *p++ = ',';
+                *p++ = '"';
+                memcpy(p, name[r->phase[i]], nlen[r->phase[i]]);
+                p += nlen[r->phase[i]];
+                *p++ = '"';
+            }
+            *p = '\0';
+            b->len = (size_t)(p - b->p);
+        }
     }
     gp_strbuf_put(b, "],\"left\":");
     json_side(b, r, &r->left, n, norm, mass);
@@ -272,13 +338,13 @@ static void render_json(gp_strbuf *b, const gp_api_request *req, const gp_zhao_r
     json_side(b, r, &r->right, n, norm, mass);
     for (int t = 0; t < 2; t++) {
         const char *dir = t ? "anterior" : "vertical";
-        gp_strbuf_printf(b, ",\"grf_total_%s_%s\":", dir, fs);
+        put_key(b, ",\"grf_total_", dir, fs, "\":");
         json_array(b, t ? r->grf_total_anterior_N : r->grf_total_vertical_N, n, C_FORCE, norm,
                    mass);
         if (r->band_level > 0.0) {
-            gp_strbuf_printf(b, ",\"grf_total_%s_%s_lower\":", dir, fs);
+            put_key(b, ",\"grf_total_", dir, fs, "_lower\":");
             json_array(b, r->total_lower[t], n, C_FORCE, norm, mass);
-            gp_strbuf_printf(b, ",\"grf_total_%s_%s_upper\":", dir, fs);
+            put_key(b, ",\"grf_total_", dir, fs, "_upper\":");
             json_array(b, r->total_upper[t], n, C_FORCE, norm, mass);
         }
     }

@@ -596,11 +596,17 @@ gp_status gp_api_parse_kv(const gp_api_kv *pairs, size_t n, gp_api_request *out,
             failed = 1;
             continue;
         }
+        /* what the field wants, for the two messages below: written only
+         * when one is (three snprintf per request otherwise) */
         char want[96];
-        if (FIELDS[id].kind == K_STRING)
-            snprintf(want, sizeof want, "a name");
-        else
-            what_is_wanted(id, want, sizeof want);
+        double num = 0.0;
+        const int num_ok = FIELDS[id].kind == K_NUMBER && parse_double(val, &num);
+        if (val == NULL || *val == '\0' || (FIELDS[id].kind == K_NUMBER && !num_ok)) {
+            if (FIELDS[id].kind == K_STRING)
+                snprintf(want, sizeof want, "a name");
+            else
+                what_is_wanted(id, want, sizeof want);
+        }
         if (val == NULL || *val == '\0') {
             gp_api_error_add(err, 422, "invalid_type", FIELDS[id].name, "%s needs a value: %s",
                              FIELDS[id].name, want);
@@ -608,18 +614,16 @@ gp_status gp_api_parse_kv(const gp_api_kv *pairs, size_t n, gp_api_request *out,
             continue;
         }
         switch (FIELDS[id].kind) {
-        case K_NUMBER: {
-            double v;
-            if (!parse_double(val, &v)) {
+        case K_NUMBER:
+            if (!num_ok) {
                 gp_api_error_add(err, 422, "invalid_number", FIELDS[id].name,
                                  "%s must be %s, written as a decimal (got '%.32s')",
                                  FIELDS[id].name, want, val);
                 failed = 1;
                 continue;
             }
-            st = set_number(&a, id, v, err);
+            st = set_number(&a, id, num, err);
             break;
-        }
         case K_INTEGER: {
             long long v;
             if (!parse_integer(val, &v)) {

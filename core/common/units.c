@@ -27,3 +27,19 @@ double gp_force_to_percent_bw(double force_N, double body_mass_kg)
 {
     return 100.0 * gp_force_to_bw(force_N, body_mass_kg);
 }
+
+void gp_rad_to_deg_n(const double *rad, double *deg, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        deg[i] = gp_rad_to_deg(rad[i]);
+}
+void gp_moment_per_kg_n(const double *moment_Nm, double *out, size_t n, double body_mass_kg)
+{
+    for (size_t i = 0; i < n; i++)
+        out[i] = gp_moment_per_kg(moment_Nm[i], body_mass_kg);
+}
+void gp_force_to_percent_bw_n(const double *force_N, double *out, size_t n, double body_mass_kg)
+{
+    for (size_t i = 0; i < n; i++)
+        out[i] = gp_force_to_percent_bw(force_N[i], body_mass_kg);
+}

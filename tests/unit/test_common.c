@@ -35,6 +35,34 @@ static void test_units(void **state)
     TU_NEAR(gp_force_to_percent_bw(74.3 * 9.80665 / 2.0, 74.3), 50.0, 1e-10);
 }
 
+/* The array forms give each element bit for bit as the scalar function
+ * does (the response's series are converted by them), in place too. */
+static void test_units_arrays(void **state)
+{
+    (void)state;
+    enum { N = 37 };
+    double v[N], out[N], in_place[N];
+    for (int i = 0; i < N; i++)
+        v[i] = -3.7 + 0.213 * i + 1e-3 * (i % 5);
+    const double mass = 74.3;
+    gp_rad_to_deg_n(v, out, N);
+    for (int i = 0; i < N; i++)
+        assert_memory_equal(&out[i], &(double){gp_rad_to_deg(v[i])}, sizeof(double));
+    gp_moment_per_kg_n(v, out, N, mass);
+    for (int i = 0; i < N; i++)
+        assert_memory_equal(&out[i], &(double){gp_moment_per_kg(v[i], mass)}, sizeof(double));
+    gp_force_to_percent_bw_n(v, out, N, mass);
+    for (int i = 0; i < N; i++)
+        assert_memory_equal(&out[i], &(double){gp_force_to_percent_bw(v[i], mass)},
+                            sizeof(double));
+    memcpy(in_place, v, sizeof v);
+    gp_rad_to_deg_n(in_place, in_place, N);
+    gp_rad_to_deg_n(v, out, N);
+    assert_memory_equal(in_place, out, sizeof out);
+    gp_rad_to_deg_n(v, out, 0); /* n = 0 writes nothing */
+    assert_memory_equal(in_place, out, sizeof out);
+}
+
 /* Hand-computed: predicted = measured + 1 everywhere -> RMSE 1, offset 1,
  * offset-removed rRMSE 0, rho 1; measured range 4 -> rRMSE 0.25. */
 static void test_agreement_offset(void **state)
@@ -177,6 +205,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_units),
+        cmocka_unit_test(test_units_arrays),
         cmocka_unit_test(test_agreement_offset),
         cmocka_unit_test(test_agreement_anti_and_nan),
         cmocka_unit_test(test_agreement_errors),
