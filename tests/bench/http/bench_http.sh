@@ -5,7 +5,10 @@
 #   (b) cache misses  distinct inputs per request (tests/bench/http/miss.lua)
 #   (c) nginx         the same response bytes as a static file: the
 #                     practical limit of this machine for that response
-# then the ratios (a)/(c) and (b)/(c) against the targets (>= 70 %, >= 50 %),
+#   (d) nginx again, driven by miss.lua as (b) is: the client's own CPU per
+#                     request (wrk shares the CPUs) then the same on both sides
+# and, per request, the CPU time of the server's processes and of wrk
+# then the ratios (a)/(c), (b)/(c) and (b)/(d) against the targets (>= 70 %, >= 50 %),
 # p99 against 5 ms, and the daemon's peak RSS (VmHWM) under that load.
 #
 #   BENCH_SECONDS=10   duration of each wrk run (default 10)
@@ -52,11 +55,27 @@ to_ms() {
         else if (v ~ /s$/) { sub(/s$/, "", v); printf "%.3f", v * 1000 }
         else printf "nan" }'
 }
-# run_wrk NAME URL [wrk args...]: sets RPS, P50, P99 (ms), NON2XX, SOCKERR, REQS
+# cpu_ticks PID...: user + system clock ticks of these processes so far
+cpu_ticks() {
+    local t=0 p
+    for p in "$@"; do
+        [ -r "/proc/$p/stat" ] || continue
+        t=$((t + $(awk '{ print $14 + $15 }' "/proc/$p/stat")))
+    done
+    echo "$t"
+}
+TCK=$(getconf CLK_TCK)
+# run_wrk NAME URL [wrk args...]: sets RPS, P50, P99 (ms), NON2XX, SOCKERR, REQS,
+# and the CPU each request cost: SRV_US (the processes in $SERVER_PIDS, user +
+# system) and CLI_US (wrk's own, from bash's time), in microseconds
 run_wrk() {
     local name=$1 url=$2; shift 2
-    wrk -t"$WTHREADS" -c"$CONNS" -d"${SECS}s" --timeout 5s --latency "$@" "$url" >"$T/wrk-$name.txt" 2>&1 ||
+    local s0 s1 TIMEFORMAT='%U %S'
+    s0=$(cpu_ticks $SERVER_PIDS)
+    { time wrk -t"$WTHREADS" -c"$CONNS" -d"${SECS}s" --timeout 5s --latency "$@" "$url" \
+        >"$T/wrk-$name.txt" 2>&1; } 2>"$T/time-$name.txt" ||
         die "wrk failed for $name: $(tail -3 "$T/wrk-$name.txt")"
+    s1=$(cpu_ticks $SERVER_PIDS)
     RPS=$(awk '/^Requests\/sec:/ { print $2 }' "$T/wrk-$name.txt")
     P50=$(to_ms "$(awk '$1 == "50%" { print $2 }' "$T/wrk-$name.txt")")
     P99=$(to_ms "$(awk '$1 == "99%" { print $2 }' "$T/wrk-$name.txt")")
@@ -65,6 +84,8 @@ run_wrk() {
     SOCKERR=$(sed -n 's/.*Socket errors: *//p' "$T/wrk-$name.txt")
     NON2XX=${NON2XX:-0}
     SOCKERR=${SOCKERR:-none}
+    SRV_US=$(awk -v d=$((s1 - s0)) -v t="$TCK" -v n="$REQS" 'BEGIN { printf "%.0f", 1e6 * d / t / n }')
+    CLI_US=$(awk -v n="$REQS" '{ printf "%.0f", 1e6 * ($1 + $2) / n }' "$T/time-$name.txt")
 }
 vm() { awk -v k="$2:" '$1 == k { print $2 }' "/proc/$1/status"; }
 
@@ -122,22 +143,31 @@ LOAD0=$(cut -d' ' -f1-3 /proc/loadavg)
 hits0=$(gp_metric "$DPORT" gaitpredict_cache_hits_total)
 hot0=$(gp_metric "$DPORT" gaitpredict_hot_cache_hits_total)
 miss0=$(gp_metric "$DPORT" gaitpredict_cache_misses_total)
+SERVER_PIDS=$DPID
 run_wrk hit "$URL"
-H_RPS=$RPS H_P50=$P50 H_P99=$P99 H_BAD=$NON2XX H_SE=$SOCKERR H_N=$REQS
+H_RPS=$RPS H_P50=$P50 H_P99=$P99 H_BAD=$NON2XX H_SE=$SOCKERR H_N=$REQS H_SRV=$SRV_US H_CLI=$CLI_US
 hits1=$(gp_metric "$DPORT" gaitpredict_cache_hits_total)
 hot1=$(gp_metric "$DPORT" gaitpredict_hot_cache_hits_total)
 H_HWM=$(vm "$DPID" VmHWM)
 
 run_wrk miss "http://127.0.0.1:$DPORT/" -s "$HERE/miss.lua"
-M_RPS=$RPS M_P50=$P50 M_P99=$P99 M_BAD=$NON2XX M_SE=$SOCKERR M_N=$REQS
+M_RPS=$RPS M_P50=$P50 M_P99=$P99 M_BAD=$NON2XX M_SE=$SOCKERR M_N=$REQS M_SRV=$SRV_US M_CLI=$CLI_US
 miss2=$(gp_metric "$DPORT" gaitpredict_cache_misses_total)
 hits2=$(gp_metric "$DPORT" gaitpredict_cache_hits_total)
 M_HWM=$(vm "$DPID" VmHWM)
 ROWS=$(gp_metric "$DPORT" gaitpredict_cache_rows)
 DB_MB=$(du -sm "$T"/d.sqlite* 2>/dev/null | awk '{ s += $1 } END { print s + 0 }')
 
+# nginx's master and its workers
+SERVER_PIDS="$GP_NGINX_PID $(pgrep -P "$GP_NGINX_PID" | tr '\n' ' ')"
 run_wrk nginx "$NURL"
-N_RPS=$RPS N_P50=$P50 N_P99=$P99 N_BAD=$NON2XX N_SE=$SOCKERR N_N=$REQS
+N_RPS=$RPS N_P50=$P50 N_P99=$P99 N_BAD=$NON2XX N_SE=$SOCKERR N_N=$REQS N_SRV=$SRV_US N_CLI=$CLI_US
+# nginx again, driven by the same request script as the misses (a new query
+# string per request, which nginx ignores: the same bytes): wrk and the
+# server share the CPUs, so the client's own cost per request must be the
+# same on both sides of the miss ratio
+run_wrk nginx_script "http://127.0.0.1:$NPORT/" -s "$HERE/miss.lua"
+NS_RPS=$RPS NS_P50=$P50 NS_P99=$P99 NS_BAD=$NON2XX NS_SE=$SOCKERR NS_N=$REQS NS_SRV=$SRV_US NS_CLI=$CLI_US
 
 # ---- report ------------------------------------------------------------------------
 pct() { awk -v a="$1" -v b="$2" 'BEGIN { if (b > 0) printf "%.1f", 100 * a / b; else printf "nan" }'; }
@@ -146,18 +176,23 @@ ok() { awk -v v="$1" -v t="$2" -v op="$3" 'BEGIN {
     r = (op == ">=") ? (v >= t) : (v <= t); print r ? "meets" : "MISSES" }'; }
 
 echo
-printf '%-26s %12s %10s %10s %10s %9s  %s\n' "run (64 connections)" "requests/s" "p50 ms" "p99 ms" "requests" "non-2xx" "socket errors"
-printf '%-26s %12.0f %10.3f %10.3f %10s %9s  %s\n' "(a) daemon, cache hits" "$H_RPS" "$H_P50" "$H_P99" "$H_N" "$H_BAD" "$H_SE"
-printf '%-26s %12.0f %10.3f %10.3f %10s %9s  %s\n' "(b) daemon, cache misses" "$M_RPS" "$M_P50" "$M_P99" "$M_N" "$M_BAD" "$M_SE"
-printf '%-26s %12.0f %10.3f %10.3f %10s %9s  %s\n' "(c) nginx, static file" "$N_RPS" "$N_P50" "$N_P99" "$N_N" "$N_BAD" "$N_SE"
+printf '%-26s %12s %10s %10s %10s %9s %9s %9s  %s\n' "run (64 connections)" "requests/s" "p50 ms" "p99 ms" "requests" "non-2xx" "server us" "wrk us" "socket errors"
+printf '%-26s %12.0f %10.3f %10.3f %10s %9s %9s %9s  %s\n' "(a) daemon, cache hits" "$H_RPS" "$H_P50" "$H_P99" "$H_N" "$H_BAD" "$H_SRV" "$H_CLI" "$H_SE"
+printf '%-26s %12.0f %10.3f %10.3f %10s %9s %9s %9s  %s\n' "(b) daemon, cache misses" "$M_RPS" "$M_P50" "$M_P99" "$M_N" "$M_BAD" "$M_SRV" "$M_CLI" "$M_SE"
+printf '%-26s %12.0f %10.3f %10.3f %10s %9s %9s %9s  %s\n' "(c) nginx, static file" "$N_RPS" "$N_P50" "$N_P99" "$N_N" "$N_BAD" "$N_SRV" "$N_CLI" "$N_SE"
+printf '%-26s %12.0f %10.3f %10.3f %10s %9s %9s %9s  %s\n' "(d) nginx, miss.lua client" "$NS_RPS" "$NS_P50" "$NS_P99" "$NS_N" "$NS_BAD" "$NS_SRV" "$NS_CLI" "$NS_SE"
+echo "(server us, wrk us: CPU time per request, user + system, of the server's processes and of wrk;"
+echo " with both on these $(nproc) CPUs, requests/s is at most $(nproc) s / (server us + wrk us + the kernel's share of neither))"
 echo
 echo "cache counters during (a): $((hits1 - hits0)) hits ($((${hot1:-0} - ${hot0:-0})) from memory); during (b): $((miss2 - miss0)) misses, $((hits2 - hits1)) hits"
 echo "cache after (b): $ROWS rows, ${DB_MB} MB on disk (--cache-max-rows $CACHE_ROWS)"
 R_H=$(pct "$H_RPS" "$N_RPS")
 R_M=$(pct "$M_RPS" "$N_RPS")
+R_MS=$(pct "$M_RPS" "$NS_RPS")
 echo
-printf 'cached / nginx   = %6s %%   target >= 70 %%   %s\n' "$R_H" "$(ok "$R_H" 70 '>=')"
-printf 'uncached / nginx = %6s %%   target >= 50 %%   %s\n' "$R_M" "$(ok "$R_M" 50 '>=')"
+printf 'cached / nginx   = %6s %%   target >= 70 %%   %s   (a)/(c), the same client\n' "$R_H" "$(ok "$R_H" 70 '>=')"
+printf 'uncached / nginx = %6s %%   target >= 50 %%   %s   (b)/(c), a fixed URL for nginx\n' "$R_M" "$(ok "$R_M" 50 '>=')"
+printf 'uncached / nginx = %6s %%   target >= 50 %%   %s   (b)/(d), the same client (miss.lua) for both\n' "$R_MS" "$(ok "$R_MS" 50 '>=')"
 printf 'p99 cache hits   = %6.3f ms  target <= 5 ms    %s\n' "$H_P99" "$(ok "$H_P99" 5 '<=')"
 printf 'p99 cache misses = %6.3f ms  target <= 5 ms    %s\n' "$M_P99" "$(ok "$M_P99" 5 '<=')"
 printf 'p99 nginx static = %6.3f ms  (this machine'"'"'s floor for 64 connections)\n' "$N_P99"
