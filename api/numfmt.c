@@ -313,6 +313,48 @@ static ALWAYS_INLINE uint64_t round_exact(uint64_t m, int q, int k)
     return n + (twice_rem > den || (twice_rem == den && (n & 1)));
 }
 
+/**
+ * The digits placed in the form %g picks (the file's comment, "Digits"): c
+ * the digit bytes (ASCII, the first in the lowest byte; with first = 1 the
+ * digit c0 comes before them), nd of them without trailing zeros, decimal
+ * exponent e, at p; the NUL after them; returns the end. Shared by
+ * gp_fmt_g and the vectorised list (gp_fmt_g_list).
+ */
+static ALWAYS_INLINE char *place_digits(char *p, char c0, uint64_t c, int nd, int e, int digits,
+                                        int first)
+{
+    if (e < -4 || e >= digits) { /* d[.ddd]e±XX */
+        p[0] = c0;
+        p[1] = '.';
+        put8(p + 2, first ? c : c >> 8);
+        p += nd > 1 ? nd + 1 : 1;
+        const int x = e < 0 ? -e : e; /* |e| <= 28 here */
+        p[0] = 'e';
+        p[1] = e < 0 ? '-' : '+';
+        p[2] = DIGIT_PAIRS[2 * x];
+        p[3] = DIGIT_PAIRS[2 * x + 1];
+        p += 4;
+    } else if (e >= 0) { /* ddd[.ddd] */
+        const int ip = e + 1;
+        p[0] = c0;
+        put8(p + first, c);
+        if (nd > ip) { /* then ip - first <= 7 */
+            p[ip] = '.';
+            put8(p + ip + 1, c >> (8 * (ip - first)));
+            p += nd + 1;
+        } else {
+            p += ip;
+        }
+    } else { /* 0.000ddd */
+        memcpy(p, "0.000000", 8);
+        p[1 - e] = c0;
+        put8(p + 1 - e + first, c);
+        p += 1 - e + nd;
+    }
+    *p = '\0';
+    return p;
+}
+
 static size_t fmt_exact(char *buf, char *p, double v, double a, uint64_t bits, int digits);
 
 /**
@@ -369,35 +411,7 @@ static ALWAYS_INLINE size_t fmt_normal(char *buf, char *p, double v, double a, u
     const char c0 = first ? (char)('0' + lead) : (char)(unsigned char)c;
     const int nd = first ? (w ? 9 - (clz64(w) >> 3) : 1) : 8 - (clz64(w) >> 3);
 
-    if (e < -4 || e >= digits) { /* d[.ddd]e±XX */
-        p[0] = c0;
-        p[1] = '.';
-        put8(p + 2, first ? c : c >> 8);
-        p += nd > 1 ? nd + 1 : 1;
-        const int x = e < 0 ? -e : e; /* |e| <= 28 here */
-        p[0] = 'e';
-        p[1] = e < 0 ? '-' : '+';
-        p[2] = DIGIT_PAIRS[2 * x];
-        p[3] = DIGIT_PAIRS[2 * x + 1];
-        p += 4;
-    } else if (e >= 0) { /* ddd[.ddd] */
-        const int ip = e + 1;
-        p[0] = c0;
-        put8(p + first, c);
-        if (nd > ip) { /* then ip - first <= 7 */
-            p[ip] = '.';
-            put8(p + ip + 1, c >> (8 * (ip - first)));
-            p += nd + 1;
-        } else {
-            p += ip;
-        }
-    } else { /* 0.000ddd */
-        memcpy(p, "0.000000", 8);
-        p[1 - e] = c0;
-        put8(p + 1 - e + first, c);
-        p += 1 - e + nd;
-    }
-    *p = '\0';
+    p = place_digits(p, c0, c, nd, e, digits, first);
     return (size_t)(p - buf);
 }
 
@@ -437,4 +451,231 @@ size_t gp_fmt_g(char *buf, double v, int digits)
     if (digits == 7) /* the series' precision: its constants folded in */
         return fmt_normal(buf, p, v, a, bits, 7, 0);
     return fmt_normal(buf, p, v, a, bits, digits < 1 ? 1 : digits > 9 ? 9 : digits, 0);
+}
+
+/* ---- gp_fmt_g_list: the series of a response, four numbers at a time ----
+ *
+ * Where the CPU has AVX2 (asked per call: __builtin_cpu_supports), the
+ * common case is decided for four numbers at once by the same steps as
+ * fmt_normal's double path (the file's comment, 1.-2. and "Digits"), lane
+ * for lane the same operations on the same values: the exponent estimate
+ * floor(b * 78913 / 2^18), the comparison with the tabled 10^(e+1), the
+ * product with the tabled 10^k * 2^21 (an IEEE multiplication, as the
+ * scalar mulsd), its floor (the scalar's truncation, the product being
+ * positive), the tie window, n = (u + 2^20) >> 21 and the digit word (the
+ * scalar digits8 works in 32- and 16-bit lanes of one 64-bit word; here
+ * each of those lanes is a vector lane). The tables are read by permutes of
+ * four registers, 16 entries each (the window the common case needs). A
+ * lane is handed to gp_fmt_g itself when it is not that common case: not a
+ * normal double, a decimal exponent outside -4..6 (so only the two fixed
+ * forms are placed here), u in the tie window, or n rounding up to 10^7.
+ * So every byte is the one gp_fmt_g writes (tests/api/test_numfmt.c
+ * compares the two on random and edge arrays, besides comparing gp_fmt_g
+ * with snprintf). */
+
+static size_t list_scalar(char *buf, const double *v, size_t n, int digits)
+{
+    char *p = buf;
+    *p = '\0';
+    for (size_t i = 0; i < n; i++) {
+        const size_t len = gp_fmt_g(p, v[i], digits);
+        if (len == 0) { /* NaN or infinite */
+            buf[0] = '\0';
+            return 0;
+        }
+        p += len;
+        *p++ = ',';
+    }
+    if (n > 0)
+        *--p = '\0';
+    return (size_t)(p - buf);
+}
+
+#if defined(__GNUC__) && defined(__x86_64__) && !defined(GP_NUMFMT_NO_SIMD)
+#include <immintrin.h>
+#define GP_NUMFMT_AVX2 1
+
+/** t[idx] for 64-bit lanes idx in 0..15, t the 16 doubles in r0..r3. */
+__attribute__((target("avx2"))) static inline __m256d lookup16(__m256d r0, __m256d r1,
+                                                               __m256d r2, __m256d r3,
+                                                               __m256i idx)
+{
+    /* within a register: the 32-bit halves 2 (idx & 3) and 2 (idx & 3) + 1 */
+    const __m256i t2 = _mm256_slli_epi64(_mm256_and_si256(idx, _mm256_set1_epi64x(3)), 1);
+    const __m256i pidx =
+        _mm256_or_si256(t2, _mm256_slli_epi64(_mm256_add_epi64(t2, _mm256_set1_epi64x(1)), 32));
+    const __m256d p0 = _mm256_castsi256_pd(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(r0), pidx));
+    const __m256d p1 = _mm256_castsi256_pd(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(r1), pidx));
+    const __m256d p2 = _mm256_castsi256_pd(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(r2), pidx));
+    const __m256d p3 = _mm256_castsi256_pd(_mm256_permutevar8x32_epi32(_mm256_castpd_si256(r3), pidx));
+    /* which register: bits 2 and 3 of idx, moved to the sign bit */
+    const __m256d m2 = _mm256_castsi256_pd(_mm256_slli_epi64(idx, 61));
+    const __m256d m3 = _mm256_castsi256_pd(_mm256_slli_epi64(idx, 60));
+    return _mm256_blendv_pd(_mm256_blendv_pd(p0, p1, m2), _mm256_blendv_pd(p2, p3, m2), m3);
+}
+
+/** x clamped to lo..hi, 64-bit lanes. */
+__attribute__((target("avx2"))) static inline __m256i clamp64(__m256i x, long long lo, long long hi)
+{
+    const __m256i l = _mm256_set1_epi64x(lo), h = _mm256_set1_epi64x(hi);
+    x = _mm256_blendv_epi8(x, l, _mm256_cmpgt_epi64(l, x));
+    return _mm256_blendv_epi8(x, h, _mm256_cmpgt_epi64(x, h));
+}
+
+/* The byte shuffles of the two fixed forms for e = -4..6 (index e + 4), on a
+ * source of the 8 digit bytes (0..7), '.' (8) and '0' (9); 0x80 writes 0.
+ * e >= 0: ip = e + 1 digits, '.', the other 8 - ip; e < 0: "0.", -e - 1
+ * zeros, the 8 digits (place_digits' "ddd[.ddd]" and "0.000ddd"); the
+ * tests compare every exponent's bytes with gp_fmt_g's. */
+static const unsigned char FIXED_FORM[11][16] __attribute__((aligned(16))) = {
+    {0x09, 0x08, 0x09, 0x09, 0x09, 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80}, /* e = -4 */
+    {0x09, 0x08, 0x09, 0x09, 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80}, /* e = -3 */
+    {0x09, 0x08, 0x09, 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80}, /* e = -2 */
+    {0x09, 0x08, 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80}, /* e = -1 */
+    {0x00, 0x08, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80}, /* e = 0 */
+    {0x00, 0x01, 0x08, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80}, /* e = 1 */
+    {0x00, 0x01, 0x02, 0x08, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80}, /* e = 2 */
+    {0x00, 0x01, 0x02, 0x03, 0x08, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80}, /* e = 3 */
+    {0x00, 0x01, 0x02, 0x03, 0x04, 0x08, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80}, /* e = 4 */
+    {0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x08, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80}, /* e = 5 */
+    {0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x08, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80}, /* e = 6 */
+};
+
+__attribute__((target("avx2"))) static size_t list_avx2(char *buf, const double *v, size_t n)
+{
+    /* P10[j] for j = -6..9 (the index j + 6), S21 for k = -1..11 (k + 1) */
+    const double *p10 = P10 + (-6 - P10_MIN), *s21 = S21 + (-1 + 19);
+    const __m256d pa = _mm256_loadu_pd(p10), pb = _mm256_loadu_pd(p10 + 4),
+                  pc = _mm256_loadu_pd(p10 + 8), pd = _mm256_loadu_pd(p10 + 12);
+    const __m256d sa = _mm256_loadu_pd(s21), sb = _mm256_loadu_pd(s21 + 4),
+                  sc = _mm256_loadu_pd(s21 + 8), sdd = _mm256_loadu_pd(s21 + 12);
+    const __m256i abs_mask = _mm256_set1_epi64x(0x7fffffffffffffffLL);
+    const __m256d two52 = _mm256_set1_pd(0x1p52);
+    const __m256i half_m1 = _mm256_set1_epi64x((long long)(HALF21 - 1));
+    const __m256i win = _mm256_set1_epi64x((long long)(2 * HALF21 - 1));
+    const __m256i two = _mm256_set1_epi64x(2), half = _mm256_set1_epi64x((long long)HALF21);
+    const __m256i ten7 = _mm256_set1_epi64x(10000000);
+    const __m256i m10 = _mm256_set1_epi64x(10), m1e4 = _mm256_set1_epi64x(10000);
+    const __m256i mdiv4 = _mm256_set1_epi64x(109951163);
+    const __m256i m5243 = _mm256_set1_epi32(5243), m100 = _mm256_set1_epi32(100);
+    const __m256i mask7f = _mm256_set1_epi32(0x7f);
+    const __m256i m103 = _mm256_set1_epi16(103), m10w = _mm256_set1_epi16(10);
+    const __m256i maskf = _mm256_set1_epi16(0x000f);
+    const __m128i dot_zero = _mm_setr_epi8(0, 0, 0, 0, 0, 0, 0, 0, '.', '0', 0, 0, 0, 0, 0, 0);
+
+    char *p = buf;
+    *p = '\0';
+    size_t i = 0;
+    for (; i + 4 <= n; i += 4) {
+        const __m256d x = _mm256_loadu_pd(v + i);
+        const __m256i abits = _mm256_and_si256(_mm256_castpd_si256(x), abs_mask);
+        const __m256d a = _mm256_castsi256_pd(abits);
+        /* b = q + 52, clamped to -20..27: every common-case lane (1e-4 <=
+         * a < 1e7, b in -14..23) keeps its own; the others end with e
+         * outside -4..6 and are flagged (a below 2^-19: e <= -6; from 2^27:
+         * e >= 8; zero, subnormal, infinite and NaN among them) */
+        const __m256i b = clamp64(_mm256_sub_epi64(_mm256_srli_epi64(abits, 52),
+                                                   _mm256_set1_epi64x(1023)), -20, 27);
+        /* e0 = floor(b * 78913 / 2^18), the signed shift as an unsigned one
+         * of b * 78913 + 2^24 (positive: |b * 78913| < 2^22) */
+        const __m256i e0 = _mm256_sub_epi64(
+            _mm256_srli_epi64(_mm256_add_epi64(_mm256_mul_epi32(b, _mm256_set1_epi64x(78913)),
+                                               _mm256_set1_epi64x(1LL << 24)), 18),
+            _mm256_set1_epi64x(64)); /* -7..8 */
+        const __m256d t10 = lookup16(pa, pb, pc, pd, _mm256_add_epi64(e0, _mm256_set1_epi64x(7)));
+        /* e += a >= 10^(e+1): the comparison's mask is -1 */
+        const __m256i e =
+            _mm256_sub_epi64(e0, _mm256_castpd_si256(_mm256_cmp_pd(a, t10, _CMP_GE_OQ)));
+        /* the fixed forms only: -4 <= e <= 6 */
+        __m256i flag = _mm256_or_si256(_mm256_cmpgt_epi64(e, _mm256_set1_epi64x(6)),
+                                       _mm256_cmpgt_epi64(_mm256_set1_epi64x(-4), e));
+        /* k = 6 - e, from e clamped to -5..7 for the read (flagged lanes) */
+        const __m256i kidx = _mm256_sub_epi64(_mm256_set1_epi64x(7), clamp64(e, -5, 7));
+        const __m256d s = lookup16(sa, sb, sc, sdd, kidx);
+        /* u = floor(a 10^k 2^21) < 2^45 on the common lanes: exact in the
+         * mantissa of u + 2^52 */
+        const __m256d prod = _mm256_floor_pd(_mm256_mul_pd(a, s));
+        const __m256i u = _mm256_sub_epi64(_mm256_castpd_si256(_mm256_add_pd(prod, two52)),
+                                           _mm256_castpd_si256(two52));
+        const __m256i t = _mm256_and_si256(_mm256_sub_epi64(u, half_m1), win);
+        flag = _mm256_or_si256(flag, _mm256_cmpgt_epi64(two, t)); /* the tie window */
+        const __m256i nn = _mm256_srli_epi64(_mm256_add_epi64(u, half), 21);
+        flag = _mm256_or_si256(flag, _mm256_cmpeq_epi64(nn, ten7)); /* 9.9999996 */
+        /* the 8 digits of nn * 10 (digits8, lane by lane) */
+        const __m256i m = _mm256_mul_epu32(nn, m10);
+        const __m256i hi = _mm256_srli_epi64(_mm256_mul_epu32(m, mdiv4), 40);
+        const __m256i lo = _mm256_sub_epi64(m, _mm256_mul_epu32(hi, m1e4));
+        const __m256i w4 = _mm256_or_si256(hi, _mm256_slli_epi64(lo, 32));
+        const __m256i q4 =
+            _mm256_and_si256(_mm256_srli_epi32(_mm256_mullo_epi32(w4, m5243), 19), mask7f);
+        const __m256i w2 = _mm256_or_si256(
+            q4, _mm256_slli_epi32(_mm256_sub_epi32(w4, _mm256_mullo_epi32(q4, m100)), 16));
+        const __m256i q2 =
+            _mm256_and_si256(_mm256_srli_epi16(_mm256_mullo_epi16(w2, m103), 10), maskf);
+        const __m256i w = _mm256_or_si256(
+            q2, _mm256_slli_epi16(_mm256_sub_epi16(w2, _mm256_mullo_epi16(q2, m10w)), 8));
+
+        uint64_t wd[4];
+        int64_t ed[4];
+        _mm256_storeu_si256((__m256i *)(void *)wd, w);
+        _mm256_storeu_si256((__m256i *)(void *)ed, e);
+        const int flags = _mm256_movemask_pd(_mm256_castsi256_pd(flag));
+        const int signs = _mm256_movemask_pd(x);
+        for (int j = 0; j < 4; j++) {
+            if (flags >> j & 1) {
+                const size_t len = gp_fmt_g(p, v[i + (size_t)j], 7);
+                if (len == 0) {
+                    buf[0] = '\0';
+                    return 0;
+                }
+                p += len;
+            } else {
+                /* place_digits' two fixed forms by one byte shuffle: the
+                 * digit bytes, '.' and '0' in, the form of e out, 16 bytes
+                 * stored (those past the number are scratch), then the
+                 * length place_digits would give */
+                *p = '-';
+                p += signs >> j & 1;
+                const int ej = (int)ed[j], nd = 8 - (clz64(wd[j]) >> 3), ip = ej + 1;
+                const __m128i src = _mm_or_si128(
+                    _mm_cvtsi64_si128((long long)(wd[j] | 0x3030303030303030ULL)), dot_zero);
+                _mm_storeu_si128((__m128i *)(void *)p,
+                                 _mm_shuffle_epi8(src, _mm_load_si128((const __m128i *)(const void *)FIXED_FORM[ej + 4])));
+                p += ej >= 0 ? (nd > ip ? nd + 1 : ip) : 1 - ej + nd;
+            }
+            *p++ = ',';
+        }
+    }
+    for (; i < n; i++) {
+        const size_t len = gp_fmt_g(p, v[i], 7);
+        if (len == 0) {
+            buf[0] = '\0';
+            return 0;
+        }
+        p += len;
+        *p++ = ',';
+    }
+    if (n > 0)
+        *--p = '\0';
+    return (size_t)(p - buf);
+}
+#endif
+
+int gp_fmt_g_list_vectorised(int digits)
+{
+#ifdef GP_NUMFMT_AVX2
+    return digits == 7 && __builtin_cpu_supports("avx2");
+#else
+    (void)digits;
+    return 0;
+#endif
+}
+
+size_t gp_fmt_g_list(char *buf, const double *v, size_t n, int digits)
+{
+#ifdef GP_NUMFMT_AVX2
+    if (gp_fmt_g_list_vectorised(digits))
+        return list_avx2(buf, v, n);
+#endif
+    return list_scalar(buf, v, n, digits);
 }

@@ -171,18 +171,15 @@ static void json_array(gp_strbuf *b, const double *v, size_t n, enum conv c,
     for (size_t i0 = 0; i0 < n; i0 += 128) {
         const size_t m = n - i0 < 128 ? n - i0 : 128;
         const double *x = conv_block(c, norm, v + i0, t, m, mass);
-        for (size_t i = 0; i < m; i++) {
-            const size_t len = gp_fmt_g(p, x[i], SERIES_DIGITS);
-            if (len == 0) { /* NaN or infinite: not a JSON number */
-                b->failed = 2;
-                return;
-            }
-            p += len;
-            *p++ = ','; /* the last one becomes the ']' */
+        if (i0 > 0)
+            *p++ = ',';
+        const size_t len = gp_fmt_g_list(p, x, m, SERIES_DIGITS);
+        if (len == 0) { /* NaN or infinite: not a JSON number */
+            b->failed = 2;
+            return;
         }
+        p += len;
     }
-    if (n > 0)
-        p--;
     *p++ = ']';
     *p = '\0';
     b->len = (size_t)(p - b->p);

@@ -33,6 +33,22 @@
 size_t gp_fmt_g(char *buf, double v, int digits);
 
 /**
+ * Write v[0..n) as gp_fmt_g(.., digits) writes each, separated by ','
+ * (nothing else), and a NUL into buf, which must offer at least
+ * n * (GP_FMT_G_MAX + 1) + 1 bytes; return the length. A NaN or infinite
+ * value anywhere: return 0 with buf "" (a JSON array cannot hold it); n = 0
+ * also returns 0. The bytes are exactly those of n gp_fmt_g calls joined by
+ * commas: at 7 digits on a CPU with AVX2 the common case (a normal double
+ * with decimal exponent -4..6, not near a rounding tie) is decided four
+ * numbers at a time by the same operations, the rest by gp_fmt_g itself.
+ */
+size_t gp_fmt_g_list(char *buf, const double *v, size_t n, int digits);
+
+/** 1 if gp_fmt_g_list takes the vectorised path for this precision on
+ *  this CPU (for tests and benchmarks to say which path they measured). */
+int gp_fmt_g_list_vectorised(int digits);
+
+/**
  * Write v in the shortest of "%.15g", "%.16g" and "%.17g" that strtod reads
  * back as exactly v (so 0.89 is "0.89", 0.1 + 0.2 is "0.30000000000000004";
  * 17 significant digits always read back), with '.' as the decimal point

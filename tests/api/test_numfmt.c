@@ -578,9 +578,141 @@ static void test_speed(void **state)
     for (int i = 0; i < N; i++)
         sink += gp_fmt_g(buf, v[i], 7);
     double t2 = now_s();
-    fprintf(stderr, "(speed, 7 digits: snprintf %.0f ns, gp_fmt_g %.0f ns per number; %zu)\n",
-            (t1 - t0) / N * 1e9, (t2 - t1) / N * 1e9, sink);
+    char *list = malloc(101 * (GP_FMT_G_MAX + 1) + 1);
+    assert_non_null(list);
+    for (int i = 0; i + 101 <= N; i += 101) /* in the series' blocks of 101 */
+        sink += gp_fmt_g_list(list, v + i, 101, 7);
+    double t3 = now_s();
+    fprintf(stderr,
+            "(speed, 7 digits: snprintf %.0f ns, gp_fmt_g %.0f ns, gp_fmt_g_list (%s) %.0f ns "
+            "per number; %zu)\n",
+            (t1 - t0) / N * 1e9, (t2 - t1) / N * 1e9,
+            gp_fmt_g_list_vectorised(7) ? "AVX2" : "scalar", (t3 - t2) / (N / 101 * 101) * 1e9,
+            sink);
+    free(list);
     free(v);
+}
+
+/* ---- gp_fmt_g_list ------------------------------------------------------ */
+
+/** A value for the list tests: half from the response's ranges, the rest
+ *  the cases the vectorised path hands back or must place itself: zeros,
+ *  subnormals, every decimal exponent from -8 to 9 with its powers of ten
+ *  and their neighbours, near-ties at 7 digits, 9.9999996-like values. */
+static double list_value(void)
+{
+    const double sign = rnd() & 1 ? -1.0 : 1.0;
+    switch (rnd() % 10) {
+    case 0: return sign * 2000.0 * rnd_unit();
+    case 1: return sign * pow(10.0, rnd_unit() * 18.0 - 9.0);
+    case 2: { /* a power of ten, or a neighbour */
+        char t[32];
+        snprintf(t, sizeof t, "1e%d", (int)(rnd() % 18) - 8);
+        const double pw = strtod(t, NULL);
+        const uint64_t r = rnd() % 3;
+        return sign * (r == 0 ? pw : nextafter(pw, r == 1 ? 0.0 : (double)INFINITY));
+    }
+    case 3: { /* a decimal tie at 7 digits, or next to one */
+        char t[48];
+        snprintf(t, sizeof t, "%llu5e%d", (unsigned long long)(1000000 + rnd() % 9000000),
+                 (int)(rnd() % 14) - 12);
+        const double x = strtod(t, NULL);
+        const uint64_t r = rnd() % 3;
+        return sign * (r == 0 ? x : nextafter(x, r == 1 ? 0.0 : (double)INFINITY));
+    }
+    case 4: return sign * 9.9999996 * pow(10.0, (double)((int)(rnd() % 14) - 6));
+    case 5: return rnd() % 4 ? 0.0 : -0.0;
+    case 6: return sign * 4.9406564584124654e-324 * (double)(1 + rnd() % 1000);
+    case 7: { /* any bit pattern, finite */
+        uint64_t bits = rnd();
+        double x;
+        memcpy(&x, &bits, sizeof x);
+        return isfinite(x) ? x : 1.5;
+    }
+    default: return sign * pow(10.0, rnd_unit() * 12.0 - 5.0);
+    }
+}
+
+/** gp_fmt_g_list against the same values through gp_fmt_g, joined by ','. */
+static int list_matches(const double *v, size_t n, int digits)
+{
+    char *got = malloc(n * (GP_FMT_G_MAX + 1) + 1), *want = malloc(n * (GP_FMT_G_MAX + 1) + 1);
+    assert_non_null(got);
+    assert_non_null(want);
+    size_t w = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (i)
+            want[w++] = ',';
+        w += gp_fmt_g(want + w, v[i], digits);
+    }
+    want[w] = '\0';
+    memset(got, 'X', n * (GP_FMT_G_MAX + 1) + 1);
+    const size_t len = gp_fmt_g_list(got, v, n, digits);
+    const int ok = len == w && strcmp(got, want) == 0;
+    if (!ok && mismatches++ < 5)
+        fprintf(stderr, "list mismatch (%zu values, %d digits):\n want %s\n got  %s\n", n,
+                digits, want, got);
+    free(got);
+    free(want);
+    return ok;
+}
+
+/** The list gives gp_fmt_g's bytes for every value, on every length (the
+ *  vectorised path takes four at a time: lengths 0..13 cover each tail),
+ *  at the series' 7 digits (the vectorised path where the CPU has AVX2) and
+ *  at others (the scalar loop); each exponent of the fixed forms placed. */
+static void test_list(void **state)
+{
+    (void)state;
+    mismatches = 0;
+    fprintf(stderr, "(gp_fmt_g_list at 7 digits: %s path)\n",
+            gp_fmt_g_list_vectorised(7) ? "the AVX2" : "the scalar");
+    double v[64];
+    for (int round = 0; round < 40000; round++) {
+        const size_t n = round < 14 ? (size_t)round : 1 + rnd() % 64;
+        for (size_t i = 0; i < n; i++)
+            v[i] = list_value();
+        list_matches(v, n, 7);
+        if (round % 8 == 0)
+            list_matches(v, n, 1 + (int)(rnd() % 9));
+    }
+    /* every decimal exponent of the fixed forms, both signs, 1..8 digits
+     * without trailing zeros, in one list */
+    double f[2 * 11 * 8];
+    size_t m = 0;
+    for (int e = -4; e <= 6; e++)
+        for (int nd = 1; nd <= 8; nd++) {
+            const double x = 1.2345678 * pow(10.0, e);
+            char t[32];
+            snprintf(t, sizeof t, "%.*e", nd - 1, x);
+            f[m++] = strtod(t, NULL);
+            f[m++] = -strtod(t, NULL);
+        }
+    list_matches(f, m, 7);
+    assert_int_equal(mismatches, 0);
+}
+
+/** A NaN or an infinity anywhere voids the list: 0 and "". */
+static void test_list_non_finite(void **state)
+{
+    (void)state;
+    double v[9] = {1.5, 2.5, 3.5, 4.5, 5.5, 6.5, 7.5, 8.5, 9.5};
+    char buf[9 * (GP_FMT_G_MAX + 1) + 1];
+    for (size_t at = 0; at < 9; at++) {
+        const double bad[3] = {NAN, INFINITY, -INFINITY};
+        for (int b = 0; b < 3; b++) {
+            double w[9];
+            memcpy(w, v, sizeof w);
+            w[at] = bad[b];
+            memset(buf, 'X', sizeof buf);
+            assert_int_equal(gp_fmt_g_list(buf, w, 9, 7), 0);
+            assert_string_equal(buf, "");
+        }
+    }
+    assert_int_equal(gp_fmt_g_list(buf, v, 0, 7), 0);
+    assert_string_equal(buf, "");
+    assert_int_equal(gp_fmt_g_list(buf, v, 9, 7), strlen("1.5,2.5,3.5,4.5,5.5,6.5,7.5,8.5,9.5"));
+    assert_string_equal(buf, "1.5,2.5,3.5,4.5,5.5,6.5,7.5,8.5,9.5");
 }
 
 int main(void)
@@ -593,6 +725,7 @@ int main(void)
         cmocka_unit_test(test_non_finite),  cmocka_unit_test(test_locale_independent),
         cmocka_unit_test(test_speed),       cmocka_unit_test(test_shortest_edges),
         cmocka_unit_test(test_shortest_round_trip),
+        cmocka_unit_test(test_list),        cmocka_unit_test(test_list_non_finite),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
