@@ -42,7 +42,8 @@ BENCH_EXTRA_RUN += $(BENCH_REN_BIN)
 # ---- validation against Fukuchi 2018 WBDS -> docs/validation-ren.md -----
 VALIDATE_REN_SRC := $(sort $(wildcard tests/validation_ren/*.c))
 VALIDATE_REN_BIN := $(BUILD)/tests/validate_ren
-$(VALIDATE_REN_BIN): $(VALIDATE_REN_SRC:%.c=$(BUILD)/%.o) $(BUILD)/tests/validation/csv.o $(SOLVE_LIB) $(CORE_LIB)
+$(VALIDATE_REN_BIN): $(VALIDATE_REN_SRC:%.c=$(BUILD)/%.o) $(BUILD)/tests/validation/csv.o \
+    $(BUILD)/tests/validation_id/osim.o $(SOLVE_LIB) $(CORE_LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ -o $@ $(LDLIBS_SOLVE)
 

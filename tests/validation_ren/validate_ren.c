@@ -20,10 +20,12 @@
 #include <string.h>
 
 #include "../validation/csv.h"
+#include "../validation_id/osim.h"
 #include "gp_gait.h"
 #include "gp_grf.h"
 #include "gp_model.h"
 #include "gp_ren.h"
+#include "gp_savgol.h"
 #include "gp_solve.h"
 #include "gp_stats.h"
 #include "gp_units.h"
@@ -82,6 +84,14 @@ typedef struct condition {
     gp_segment lab_seg[3];
     double lab_foot_com[2], lab_mass_kg, hjc_m[2];
     int has_lab_seg;
+    /* OpenSim only (issue 18, fifth pass): the scaled model's right leg as
+     * its ID sees it: the femur's and tibia's COMs in their own frames (x
+     * forward, y up) [m], the ankle in the tibia frame [m], and the knee's
+     * tibia origin in the femur frame as knee_angle_r [rad] moves it (the
+     * CustomJoint's two SimmSplines: knots, values, scale) */
+    double lab_com[2][2], lab_ankle[2];
+    double knee_kx[2][16], knee_ky[2][16], knee_scale[2];
+    size_t knee_n[2];
     /* OpenSim only: the measured hip joint centre (pelvis origin from IK plus
      * hjc_m turned by pelvis_tilt), its treadmill drift removed, as a
      * 5th-order Fourier series over the right cycle (x then y; fit_series's
@@ -622,20 +632,6 @@ static int osim_numbers(const char *text, const char *from, const char *tag, dou
     return k;
 }
 
-/* a body's mass [kg], COM in its frame [m] and inertia about the COM
- * (Ixx Iyy Izz ...) [kg m^2]; -1 when any is missing */
-static int osim_body(const char *text, const char *name, double *mass, double com[3],
-                     double inertia[6])
-{
-    char from[96];
-    snprintf(from, sizeof from, "<Body name=\"%s\">", name);
-    return osim_numbers(text, from, "<mass>", mass, 1) == 1 &&
-                   osim_numbers(text, from, "<mass_center>", com, 3) == 3 &&
-                   osim_numbers(text, from, "<inertia>", inertia, 6) == 6
-               ? 0
-               : -1;
-}
-
 /* raw/subject01.osim: the right leg's segments for sagittal rotation about
  * the joint axes (z), the foot composed of talus (origin at the ankle),
  * calcaneus (at the subtalar joint's offset) and toes (at the MTP's); the
@@ -665,19 +661,37 @@ static int opensim_segments(const char *dir, condition *out, char *err)
     }
     text[len] = '\0';
     int rc = -1;
-    double m[5], c[5][3], I[5][6], sub[3], mtp[3], hjc[3];
+    double m[5], c[5][3], I[5][3], sub[3], mtp[3], hjc[3], ank[3];
     static const char *const body[5] = {"femur_r", "tibia_r", "talus_r", "calcn_r", "toes_r"};
-    for (int b = 0; b < 5; b++)
-        if (osim_body(text, body[b], &m[b], c[b], I[b]) != 0) {
+    for (int b = 0; b < 5; b++) {
+        osim_body_t ob;
+        if (osim_body(text, body[b], &ob) != 0) {
             vd_errorf(err, VD_ERR_LEN, "%s: body %s lacks mass, mass_center or inertia", path,
                       body[b]);
             goto done;
         }
-    if (osim_numbers(text, "name=\"subtalar_r\"", "<translation>", sub, 3) != 3 ||
-        osim_numbers(text, "name=\"mtp_r\"", "<translation>", mtp, 3) != 3 ||
-        osim_numbers(text, "name=\"hip_r\"", "<translation>", hjc, 3) != 3) {
-        vd_errorf(err, VD_ERR_LEN, "%s: no subtalar_r, mtp_r or hip_r offset", path);
+        m[b] = ob.mass_kg;
+        memcpy(c[b], ob.com_m, sizeof c[b]);
+        I[b][0] = I[b][1] = 0;
+        I[b][2] = ob.izz_kg_m2;
+    }
+    if (osim_joint_parent_offset(text, "subtalar_r", sub) != 0 ||
+        osim_joint_parent_offset(text, "mtp_r", mtp) != 0 ||
+        osim_joint_parent_offset(text, "hip_r", hjc) != 0 ||
+        osim_joint_parent_offset(text, "ankle_r", ank) != 0) {
+        vd_errorf(err, VD_ERR_LEN, "%s: no subtalar_r, mtp_r, hip_r or ankle_r offset", path);
         goto done;
+    }
+    for (int a = 0; a < 2; a++)
+        if (osim_joint_spline(text, "knee_r", a, out->knee_kx[a], out->knee_ky[a], 16,
+                              &out->knee_n[a], &out->knee_scale[a]) != 0) {
+            vd_errorf(err, VD_ERR_LEN, "%s: knee_r lacks its translation splines", path);
+            goto done;
+        }
+    for (int s = 0; s < 2; s++) {
+        out->lab_com[s][0] = c[s][0];
+        out->lab_com[s][1] = c[s][1];
+        out->lab_ankle[s] = ank[s];
     }
     /* every body's mass: each <Body name=...> block's first <mass> */
     out->lab_mass_kg = 0;
@@ -3043,6 +3057,647 @@ static int swing_md(FILE *f, const vd_json *conds, const char *dir, const char *
     return 0;
 }
 
+/* ---- the swing leg by the lab's own route (issue 18, fifth pass) -------- */
+
+/* OpenSim's subject01 only: the swing leg's moments computed the way
+ * OpenSim's ID does (the scaled model's geometry, the coordinates low-passed
+ * near 6 Hz and then differentiated), on the 60 Hz frames, on the 101-point
+ * cycle, and on the Ren pipeline's own kinematics, so that each step from the
+ * lab's moments to the model's can be seen on its own. Rows: */
+enum {
+    RT_LAB = 0,  /* OpenSim's ID (the 101-point files' moments) */
+    RT_FRAMES,   /* (a) the lab's route on the 60 Hz frames */
+    RT_CYCLE,    /* (b) the same on the 101-point cycle (periodic, the same filter) */
+    RT_FOURIER,  /* (b') the 101-point cycle as 5th-order Fourier series low-passed at 6 Hz */
+    RT_REN_KIN,  /* (c) the Ren pipeline's kinematics (SW_ALL's angles and hip path) */
+    RT_REN_RIGID,/* (d1) its own mechanics on them: rigid segments of OpenSim's lengths, the
+                    angles at OpenSim's rotations (the constant offset removed) */
+    RT_REN_LEN,  /* (d2) the same on the model's segment lengths */
+    RT_REN_ID,   /* (d) the Ren pipeline's own inverse dynamics (SW_ALL): (d2) with the
+                    angles' constant offset */
+    RT_COUNT
+};
+static const char *const rt_label[RT_COUNT] = {
+    "lab: OpenSim's ID",
+    "(a) lab's route on the 60 Hz frames",
+    "(b) the same on the 101-point cycle",
+    "(b') the 101-point cycle as 5th-order Fourier series, low-passed at 6 Hz",
+    "(c) the Ren pipeline's kinematics through the lab's route",
+    "(d1) the Ren pipeline's mechanics on them: rigid segments of OpenSim's lengths, angles "
+    "at OpenSim's rotations",
+    "(d2) the same on the model's segment lengths",
+    "(d) the Ren pipeline's own inverse dynamics (`all the lab's at once`)"};
+
+/* the knee's tibia origin in the femur frame [m] at knee_angle ka [rad]
+ * (OpenSim's SimmSplines taken as linear between their knots, as
+ * validate_id's case C does) */
+static double knee_offset(const condition *c, int a, double ka)
+{
+    const double *x = c->knee_kx[a], *y = c->knee_ky[a];
+    const size_t n = c->knee_n[a];
+    double v = y[n - 1];
+    if (ka <= x[0])
+        v = y[0];
+    else
+        for (size_t k = 1; k < n; k++)
+            if (ka <= x[k]) {
+                v = y[k - 1] + (y[k] - y[k - 1]) * (ka - x[k - 1]) / (x[k] - x[k - 1]);
+                break;
+            }
+    return c->knee_scale[a] * v;
+}
+
+/* a point at local (lx, ly) [m] of a body (x forward, y up at angle 0) whose
+ * origin moves as p0 and whose rotation about z (OpenSim's convention, =
+ * gp_body's theta for the body's -y axis) is q */
+static gp_point body_point(const gp_point *p0, const gp_angle *q, double lx, double ly)
+{
+    return sw_offset(p0, q, -ly, lx);
+}
+
+/* One leg's swing moments by the lab's route: the scaled model's femur,
+ * tibia and foot (talus + calcaneus + toes) with their COMs where the .osim
+ * puts them, the tibia's origin sliding in the femur frame as the knee angle
+ * moves it, Newton-Euler from the unloaded foot up (gp_body.h). hip: the hip
+ * centre's kinematics; fem, tib, tal: the bodies' rotations about z [rad]
+ * (hip_flexion + pelvis_tilt, + knee_angle, + ankle_angle). Q: OpenSim's
+ * generalized forces [N m]: hip_flexion (flexor +), knee_angle (extensor +;
+ * the moment plus the knee force's work along the tibia's slide),
+ * ankle_angle (dorsiflexor +). slide = 0 freezes the tibia's origin where
+ * it is at full extension (a pin knee: the Ren model's mechanics). */
+static void lab_leg_id(const condition *c, int slide, const gp_point *hip, const gp_angle *fem,
+                       const gp_angle *tib, const gp_angle *tal, double Q[3])
+{
+    const gp_segment *sg = c->lab_seg;
+    const double ka = tib->theta_rad - fem->theta_rad, kw = tib->omega_rad_s - fem->omega_rad_s,
+                 kal = tib->alpha_rad_s2 - fem->alpha_rad_s2;
+    /* the slide s(ka) and its first two derivatives in ka, by central
+     * differences over +/-0.1 rad of the linear-knot spline (a smooth stand-in
+     * for OpenSim's cubic one) */
+    const double h = 0.1;
+    double s[2], s1[2], s2[2];
+    for (int a = 0; a < 2; a++) {
+        const double kq = slide ? ka : 0.0;
+        const double sm = knee_offset(c, a, kq - h), s0 = knee_offset(c, a, kq),
+                     sp = knee_offset(c, a, kq + h);
+        s[a] = s0;
+        s1[a] = slide ? (sp - sm) / (2 * h) : 0.0;
+        s2[a] = slide ? (sp - 2 * s0 + sm) / (h * h) : 0.0;
+    }
+    gp_point knee = body_point(hip, fem, s[0], s[1]);
+    {
+        const double cf = cos(fem->theta_rad), sf = sin(fem->theta_rad), w = fem->omega_rad_s;
+        const double ld[2] = {s1[0] * kw, s1[1] * kw};
+        const double ldd[2] = {s2[0] * kw * kw + s1[0] * kal, s2[1] * kw * kw + s1[1] * kal};
+        const double vx = cf * ld[0] - sf * ld[1], vy = sf * ld[0] + cf * ld[1];
+        knee.vel_m_s.x += vx;
+        knee.vel_m_s.y += vy;
+        knee.acc_m_s2.x += cf * ldd[0] - sf * ldd[1] - 2 * w * vy;
+        knee.acc_m_s2.y += sf * ldd[0] + cf * ldd[1] + 2 * w * vx;
+    }
+    const gp_point tcom = body_point(hip, fem, c->lab_com[0][0], c->lab_com[0][1]);
+    const gp_point scom = body_point(&knee, tib, c->lab_com[1][0], c->lab_com[1][1]);
+    const gp_point ankle = body_point(&knee, tib, c->lab_ankle[0], c->lab_ankle[1]);
+    const gp_point fcom = body_point(&ankle, tal, c->lab_foot_com[0], c->lab_foot_com[1]);
+    const gp_load none = {{0, 0}, 0, ankle.pos_m};
+    const gp_load lf = gp_newton_euler_com(&sg[2], &ankle, &fcom, tal->alpha_rad_s2, &none);
+    const gp_load da = {{-lf.force_N.x, -lf.force_N.y}, -lf.moment_Nm, ankle.pos_m};
+    const gp_load ls = gp_newton_euler_com(&sg[1], &knee, &scom, tib->alpha_rad_s2, &da);
+    const gp_load dk = {{-ls.force_N.x, -ls.force_N.y}, -ls.moment_Nm, knee.pos_m};
+    const gp_load lt = gp_newton_euler_com(&sg[0], hip, &tcom, fem->alpha_rad_s2, &dk);
+    const double cf = cos(fem->theta_rad), sf = sin(fem->theta_rad);
+    Q[0] = lt.moment_Nm;
+    Q[1] = ls.moment_Nm + ls.force_N.x * (cf * s1[0] - sf * s1[1]) +
+           ls.force_N.y * (sf * s1[0] + cf * s1[1]);
+    Q[2] = lf.moment_Nm;
+}
+
+/* the coordinates the route needs, OpenSim's names and signs: pelvis_tx,
+ * pelvis_ty [m], pelvis_tilt, hip_flexion, knee_angle, ankle_angle [rad] */
+enum { LQ_TX = 0, LQ_TY, LQ_TILT, LQ_HIP, LQ_KNEE, LQ_ANKLE, LQ_COUNT };
+
+/* the route from the coordinates (value, rate, acceleration of each) */
+static void lab_leg_from_q(const condition *c, const gp_angle q[LQ_COUNT], double Q[3])
+{
+    const gp_point pel = {{q[LQ_TX].theta_rad, q[LQ_TY].theta_rad},
+                          {q[LQ_TX].omega_rad_s, q[LQ_TY].omega_rad_s},
+                          {q[LQ_TX].alpha_rad_s2, q[LQ_TY].alpha_rad_s2}};
+    const gp_point hip = body_point(&pel, &q[LQ_TILT], c->hjc_m[0], c->hjc_m[1]);
+    gp_angle b[3];
+    b[0] = q[LQ_TILT];
+    for (int j = 0; j < 3; j++) {
+        const gp_angle *p = j == 0 ? &q[LQ_TILT] : &b[j - 1];
+        b[j].theta_rad = p->theta_rad + q[LQ_HIP + j].theta_rad;
+        b[j].omega_rad_s = p->omega_rad_s + q[LQ_HIP + j].omega_rad_s;
+        b[j].alpha_rad_s2 = p->alpha_rad_s2 + q[LQ_HIP + j].alpha_rad_s2;
+    }
+    lab_leg_id(c, 1, &hip, &b[0], &b[1], &b[2], Q);
+}
+
+/* Savitzky-Golay as validate_id's case C chooses it (gp_savgol.h): cubic,
+ * the half window from Schafer's rule f_c / (f_s / 2) ~ (N + 1) / (3.2 M -
+ * 4.6) with f_c at OpenSim's 6 Hz, for a sampling interval dt [s] */
+static gp_savgol_spec lab_savgol(double dt)
+{
+    const unsigned order = 3;
+    const double fnyq = 0.5 / dt;
+    const gp_savgol_spec sg = {(size_t)lround(((order + 1) * fnyq / LAB_LOWPASS_HZ + 4.6) / 3.2),
+                               order};
+    return sg;
+}
+
+/* value, first and second derivative of x[0..n) by sg (gp_savgol_filter) */
+static int savgol3(const gp_savgol_spec *sg, double dt, const double *x, size_t n, double *v,
+                   double *d1, double *d2)
+{
+    return gp_savgol_filter(sg, 0, dt, x, n, v) != GP_OK ||
+                   gp_savgol_filter(sg, 1, dt, x, n, d1) != GP_OK ||
+                   gp_savgol_filter(sg, 2, dt, x, n, d2) != GP_OK
+               ? -1
+               : 0;
+}
+
+/* a 5th-order Fourier series cf (fit_one's layout) over a period T [s] at
+ * fraction u: value, rate, acceleration */
+static gp_angle series_at(const double *cf, double u, double T)
+{
+    gp_angle r = {cf[0], 0, 0};
+    const double wc = 2.0 * GP_PI;
+    for (int h = 1; h <= GP_REN_ORDER; h++) {
+        const double kw = h * wc, co = cos(kw * u), si = sin(kw * u);
+        const double a = cf[2 * h - 1], b = cf[2 * h];
+        r.theta_rad += a * co + b * si;
+        r.omega_rad_s += kw * (-a * si + b * co) / T;
+        r.alpha_rad_s2 -= kw * kw * (a * co + b * si) / (T * T);
+    }
+    return r;
+}
+
+/* the 6 Hz low-pass (SW_LOWPASS's zero-lag Butterworth magnitude) on a
+ * series' harmonics, period T [s] */
+static void lowpass_series(double *cf, double T)
+{
+    for (int h = 1; h <= GP_REN_ORDER; h++) {
+        const double fr = h / T / LAB_LOWPASS_HZ, g = 1.0 / (1.0 + fr * fr * fr * fr);
+        cf[2 * h - 1] *= g;
+        cf[2 * h] *= g;
+    }
+}
+
+/* the fifth pass's figures, [row][side 0 right, 1 left][joint] */
+typedef struct route_diag {
+    double w[RT_COUNT][2][3];    /* swing work, the lab's rule with the lab's angles [J] */
+    double late_hip[RT_COUNT][2];/* mean hip flexor moment over 80-84 % of the cycle [N m] */
+    double rmse[RT_COUNT][2][3]; /* against OpenSim's ID over the swing, 101 points [N m] */
+    double rmse_frames[2][3];    /* (a) against OpenSim's ID over the swing, 60 Hz frames */
+    double rigid_rms_Nm;         /* the route with the knee's slide frozen against (d1) on the
+                                    same kinematics, RMS over the swing points and joints [N m] */
+    double own_J;                /* (d) by the model's own |P| over 200 samples [J] */
+    double ren_offset_deg;       /* (c): the constant the Ren angles carry against OpenSim's */
+    double len_m[2][2];          /* thigh, shank length [m]: [0] OpenSim's, [1] the model's */
+    size_t swing_frames[2];
+    gp_savgol_spec sg_frames, sg_cycle;
+} route_diag;
+
+/* the frames' column into out[0..n) */
+static int frame_col(const vd_table *t, const char *name, double *out, char *err)
+{
+    return vd_table_numeric(t, name, out, err, VD_ERR_LEN);
+}
+
+/* the moments of every row at the 101 points of each side's cycle:
+ * M[row][side][joint][i], OpenSim's signs [N m] */
+typedef double route_moments[RT_COUNT][2][3][NPTS];
+
+static int route_diagnose(const char *opensim, const gp_ren_input *in, const condition *c,
+                          route_diag *o)
+{
+    memset(o, 0, sizeof *o);
+    if (!c->has_lab_seg || !c->has_hip_path || !c->has_tilt)
+        return -1;
+    char err[VD_ERR_LEN] = "", path[1024];
+    route_moments *M = calloc(1, sizeof *M);
+    double *buf = NULL;
+    vd_table t;
+    int rc = -1;
+    memset(&t, 0, sizeof t);
+    if (!M)
+        return -1;
+    /* each side's cycle times (the files' time_s) */
+    double tcyc[2][NPTS];
+    static const char *const file[2] = {"gaitcycle_right_101pts.csv", "gaitcycle_left_101pts.csv"};
+    for (int k = 0; k < 2; k++) {
+        vd_table g;
+        snprintf(path, sizeof path, "%s/%s", opensim, file[k]);
+        if (vd_table_read(path, &g, err, VD_ERR_LEN) != 0)
+            goto fail;
+        const int bad = g.nrows != NPTS || vd_table_numeric(&g, "time_s", tcyc[k], err, VD_ERR_LEN);
+        vd_table_free(&g);
+        if (bad)
+            goto fail;
+    }
+    /* the Ren pipeline's `all the lab's at once` (SW_ALL) for (c) and (d) */
+    double x[GP_REN_NX], xl[GP_REN_NX];
+    in_model e;
+    gp_ren_model m;
+    if (evaluate_measured(in, c->female, CHAIN_PLAIN, GP_REN_DS_STA, c, &e, x) != 0 ||
+        model_for(in, c->female, CHAIN_PLAIN, GP_REN_DS_STA, &m) != 0)
+        goto fail;
+    const double T = m.in.period_s, d = m.ds;
+    memcpy(xl, x, sizeof xl);
+    for (int j = 0; j < 4; j++)
+        lowpass_series(xl + j * GP_REN_NCOEF, T);
+    const swing_ctx qa = {&m, xl, {c->lab_seg[0], c->lab_seg[1], c->lab_seg[2]},
+                          c->lab_foot_com[0], c->lab_foot_com[1], 2, c, NULL};
+    /* the Ren thigh against OpenSim's femur: hip flexion less the tilt's change
+     * about its mean less the fitted offset, i.e. the femur's rotation plus
+     * the mean anterior tilt less the offset (see measured_angles) */
+    double tmean = 0;
+    for (int i = 0; i < 100; i++)
+        tmean += c->tilt[i] / 100.0;
+    const double coff = gp_deg_to_rad(tmean - e.offset_deg);
+    o->ren_offset_deg = deg(coff);
+    /* (d1), (d2): the same mechanics with the offset taken out of the three
+     * leg segments' means, on OpenSim's lengths (hip to the tibia's origin at
+     * full extension, the tibia's origin to the ankle) or the model's */
+    double xo[GP_REN_NX];
+    memcpy(xo, xl, sizeof xo);
+    for (int j = 1; j < 4; j++)
+        xo[j * GP_REN_NCOEF] -= coff;
+    gp_ren_model mo = m;
+    mo.thigh.length_m = hypot(knee_offset(c, 0, 0.0), knee_offset(c, 1, 0.0));
+    mo.shank.length_m = hypot(c->lab_ankle[0], c->lab_ankle[1]);
+    o->len_m[0][0] = mo.thigh.length_m;
+    o->len_m[0][1] = mo.shank.length_m;
+    o->len_m[1][0] = m.thigh.length_m;
+    o->len_m[1][1] = m.shank.length_m;
+    swing_ctx qr = qa;
+    qr.m = &mo;
+    qr.x = xo;
+    swing_ctx ql = qa;
+    ql.x = xo;
+
+    /* ---- the lab's ID at the 101 points (native signs) ---- */
+    static const double lab_sign[3] = {-1.0, 1.0, -1.0}; /* clinical -> OpenSim's */
+    for (int k = 0; k < 2; k++)
+        for (int j = 0; j < 3; j++)
+            for (int i = 0; i < NPTS; i++)
+                (*M)[RT_LAB][k][j][i] = lab_sign[j] * c->mom[k][j][i] * c->mass;
+
+    /* ---- (a) the 60 Hz frames ---- */
+    snprintf(path, sizeof path, "%s/frames_ik_id_60Hz.csv", opensim);
+    if (vd_table_read(path, &t, err, VD_ERR_LEN) != 0)
+        goto fail;
+    const size_t n = t.nrows;
+    buf = malloc(sizeof(double) * n * (1 + 2 * LQ_COUNT + 2 * 3));
+    if (!buf || n < 40)
+        goto fail;
+    /* raw[(size_t)(k * LQ_COUNT + q) * n + f], idm[(size_t)(k * 3 + j) * n + f] (OpenSim's ID) */
+    double *tm = buf, *raw = buf + n, *idm = raw + 2 * LQ_COUNT * n;
+    static const char *const side_c[2] = {"r", "l"};
+    static const char *const jq[3] = {"hip_flexion", "knee_angle", "ankle_angle"};
+    if (frame_col(&t, "time_s", tm, err))
+        goto fail;
+    for (int k = 0; k < 2; k++) {
+        char nm[64];
+        if (frame_col(&t, "pelvis_tx_m", raw + (size_t)(k * LQ_COUNT + LQ_TX) * n, err) ||
+            frame_col(&t, "pelvis_ty_m", raw + (size_t)(k * LQ_COUNT + LQ_TY) * n, err) ||
+            frame_col(&t, "pelvis_tilt_deg", raw + (size_t)(k * LQ_COUNT + LQ_TILT) * n, err))
+            goto fail;
+        for (int j = 0; j < 3; j++) {
+            snprintf(nm, sizeof nm, "%s_%s_deg", jq[j], side_c[k]);
+            if (frame_col(&t, nm, raw + (size_t)(k * LQ_COUNT + LQ_HIP + j) * n, err))
+                goto fail;
+            snprintf(nm, sizeof nm, "%s_%s_moment_Nm", jq[j], side_c[k]);
+            if (frame_col(&t, nm, idm + (size_t)(k * 3 + j) * n, err))
+                goto fail;
+        }
+        for (int q = LQ_TILT; q < LQ_COUNT; q++)
+            for (size_t f = 0; f < n; f++)
+                raw[(size_t)(k * LQ_COUNT + q) * n + f] = gp_deg_to_rad(raw[(size_t)(k * LQ_COUNT + q) * n + f]);
+    }
+    const double dt = (tm[n - 1] - tm[0]) / (double)(n - 1);
+    o->sg_frames = lab_savgol(dt);
+    /* fq[((k * LQ_COUNT + q) * 3 + deriv) * n + f] */
+    double *fqs = malloc(sizeof(double) * n * 2 * LQ_COUNT * 3);
+    if (!fqs)
+        goto fail;
+    for (int kq = 0; kq < 2 * LQ_COUNT; kq++)
+        if (savgol3(&o->sg_frames, dt, raw + (size_t)kq * n, n, fqs + (size_t)(kq * 3) * n, fqs + (size_t)(kq * 3 + 1) * n,
+                    fqs + (size_t)(kq * 3 + 2) * n) != 0) {
+            free(fqs);
+            goto fail;
+        }
+    double *qm = malloc(sizeof(double) * n * 2 * 3); /* (a)'s moments at the frames */
+    if (!qm) {
+        free(fqs);
+        goto fail;
+    }
+    for (int k = 0; k < 2; k++)
+        for (size_t f = 0; f < n; f++) {
+            gp_angle q[LQ_COUNT];
+            for (int a = 0; a < LQ_COUNT; a++) {
+                const double *b = fqs + (size_t)((k * LQ_COUNT + a) * 3) * n;
+                q[a] = (gp_angle){b[f], b[n + f], b[2 * n + f]};
+            }
+            double Q[3];
+            lab_leg_from_q(c, q, Q);
+            for (int j = 0; j < 3; j++)
+                qm[(size_t)(k * 3 + j) * n + f] = Q[j];
+        }
+    free(fqs);
+    for (int k = 0; k < 2; k++) {
+        const double t0 = tcyc[k][0], t1 = tcyc[k][NPTS - 1];
+        double se[3] = {0, 0, 0};
+        size_t ns = 0;
+        for (size_t f = 0; f < n; f++) {
+            if (tm[f] < t0 || tm[f] > t1 ||
+                limb_phase((tm[f] - t0) / (t1 - t0), d) != PH_SWING)
+                continue;
+            for (int j = 0; j < 3; j++) {
+                const double dv = qm[(size_t)(k * 3 + j) * n + f] - idm[(size_t)(k * 3 + j) * n + f];
+                se[j] += dv * dv;
+            }
+            ns++;
+        }
+        o->swing_frames[k] = ns;
+        for (int j = 0; j < 3; j++)
+            o->rmse_frames[k][j] = ns ? sqrt(se[j] / (double)ns) : (double)NAN;
+        /* to the 101 points, as the files were made (linear interpolation) */
+        for (int i = 0; i < NPTS; i++) {
+            double wf;
+            const size_t f = interval_at(tm, n, tcyc[k][i], &wf);
+            for (int j = 0; j < 3; j++) {
+                const double *y = qm + (size_t)(k * 3 + j) * n;
+                (*M)[RT_FRAMES][k][j][i] = y[f] + wf * (y[f + 1] - y[f]);
+            }
+        }
+    }
+    free(qm);
+
+    /* ---- (b), (b') the 101-point cycle: the files' angles, the pelvis at
+     * the files' times ---- */
+    for (int k = 0; k < 2; k++) {
+        double cyc[LQ_COUNT][NPTS];
+        for (int i = 0; i < NPTS; i++) {
+            double wf;
+            const size_t f = interval_at(tm, n, tcyc[k][i], &wf);
+            for (int a = 0; a < 3; a++) {
+                const double *y = raw + (size_t)(k * LQ_COUNT + a) * n;
+                cyc[a][i] = y[f] + wf * (y[f + 1] - y[f]);
+            }
+            /* the files' clinical angles -> OpenSim's (knee_angle = -flexion) */
+            cyc[LQ_HIP][i] = gp_deg_to_rad(c->ang[k][0][i]);
+            cyc[LQ_KNEE][i] = -gp_deg_to_rad(c->ang[k][1][i]);
+            cyc[LQ_ANKLE][i] = gp_deg_to_rad(c->ang[k][2][i]);
+        }
+        const double Tk = tcyc[k][NPTS - 1] - tcyc[k][0], dtc = Tk / 100.0;
+        /* (b): three periods laid end to end (each shifted by the cycle's
+         * drift, so the series is continuous), the same Savitzky-Golay at the
+         * cycle's rate, the middle period kept */
+        o->sg_cycle = lab_savgol(dtc);
+        gp_angle qb[LQ_COUNT][NPTS];
+        for (int a = 0; a < LQ_COUNT; a++) {
+            double ext[300], v[300], d1[300], d2[300];
+            const double drift = cyc[a][100] - cyc[a][0];
+            for (int i = 0; i < 300; i++)
+                ext[i] = cyc[a][i % 100] + drift * (double)(i / 100 - 1);
+            if (savgol3(&o->sg_cycle, dtc, ext, 300, v, d1, d2) != 0)
+                goto fail;
+            for (int i = 0; i < NPTS; i++)
+                qb[a][i] = (gp_angle){v[100 + i], d1[100 + i], d2[100 + i]};
+        }
+        /* (b'): each coordinate's 5th-order series of its 100 points (its
+         * drift taken out linearly and put back), low-passed at 6 Hz */
+        double cf[LQ_COUNT][GP_REN_NCOEF], dr[LQ_COUNT];
+        for (int a = 0; a < LQ_COUNT; a++) {
+            double y[100];
+            dr[a] = cyc[a][100] - cyc[a][0];
+            for (int i = 0; i < 100; i++)
+                y[i] = cyc[a][i] - dr[a] * i / 100.0;
+            fit_one(y, cf[a]);
+            lowpass_series(cf[a], Tk);
+        }
+        for (int i = 0; i < NPTS; i++) {
+            gp_angle q[LQ_COUNT], qf[LQ_COUNT];
+            for (int a = 0; a < LQ_COUNT; a++) {
+                q[a] = qb[a][i];
+                qf[a] = series_at(cf[a], i / 100.0, Tk);
+                qf[a].theta_rad += dr[a] * i / 100.0;
+                qf[a].omega_rad_s += dr[a] / Tk;
+            }
+            double Q[3], Qf[3];
+            lab_leg_from_q(c, q, Q);
+            lab_leg_from_q(c, qf, Qf);
+            for (int j = 0; j < 3; j++) {
+                (*M)[RT_CYCLE][k][j][i] = Q[j];
+                (*M)[RT_FOURIER][k][j][i] = Qf[j];
+            }
+        }
+    }
+
+    double rig_se = 0;
+    size_t rig_n = 0;
+    /* ---- (c) the Ren kinematics through the lab's route, (d) the Ren ID:
+     * both legs from the right side's angles (the model is symmetric), the
+     * hip on the measured hip path (c->hip_fit) half a cycle later for the
+     * left leg, as swing_at does ---- */
+    for (int k = 0; k < 2; k++)
+        for (int i = 0; i < NPTS; i++) {
+            const double u = i / 100.0, ua = u + 0.5 * k;
+            gp_angle b[3];
+            for (int j = 0; j < 3; j++) {
+                b[j] = gp_ren_angle(&m, xl, (gp_ren_dof)(1 + j), u * T);
+                b[j].theta_rad -= coff + (j == 2 ? 0.5 * GP_PI : 0.0);
+            }
+            const gp_angle hx = series_at(c->hip_fit[0], ua, T), hy = series_at(c->hip_fit[1], ua, T);
+            const gp_point hip = {{hx.theta_rad, hy.theta_rad},
+                                  {hx.omega_rad_s, hy.omega_rad_s},
+                                  {hx.alpha_rad_s2, hy.alpha_rad_s2}};
+            double Q[3], Qr[3], Md[3], Mr[3], Ml[3], r[3], a[3];
+            lab_leg_id(c, 1, &hip, &b[0], &b[1], &b[2], Q);
+            lab_leg_id(c, 0, &hip, &b[0], &b[1], &b[2], Qr);
+            swing_at(&qa, k, u, Md, r, a, NULL);
+            swing_at(&qr, k, u, Mr, r, a, NULL);
+            swing_at(&ql, k, u, Ml, r, a, NULL);
+            for (int j = 0; j < 3; j++) {
+                (*M)[RT_REN_KIN][k][j][i] = Q[j];
+                (*M)[RT_REN_RIGID][k][j][i] = Mr[j];
+                (*M)[RT_REN_LEN][k][j][i] = Ml[j];
+                (*M)[RT_REN_ID][k][j][i] = Md[j];
+                if (limb_phase(u, d) == PH_SWING) {
+                    rig_se += (Qr[j] - Mr[j]) * (Qr[j] - Mr[j]);
+                    rig_n++;
+                }
+            }
+        }
+    o->rigid_rms_Nm = rig_n ? sqrt(rig_se / (double)rig_n) : (double)NAN;
+    /* (d) by the model's own measure (as the pass-4 column) */
+    {
+        const size_t ns = m.opt.samples;
+        const double dts = T / (double)ns;
+        for (size_t i = 0; i < ns; i++)
+            for (int k = 0; k < 2; k++) {
+                const double uu = (double)i / (double)ns - 0.5 * k, uk = uu - floor(uu);
+                if (limb_phase(uk, d) != PH_SWING)
+                    continue;
+                double Md[3], r[3], a[3];
+                swing_at(&qa, k, uk, Md, r, a, NULL);
+                for (int j = 0; j < 3; j++)
+                    o->own_J += fabs(Md[j] * r[j]) * dts;
+            }
+    }
+
+    /* ---- the figures: work by the lab's rule with the lab's angles, the
+     * late-swing hip moment, RMSE against the lab over the swing ---- */
+    for (int r = 0; r < RT_COUNT; r++)
+        for (int k = 0; k < 2; k++) {
+            double lh = 0;
+            for (int i = 80; i <= 84; i++)
+                lh += (*M)[r][k][0][i] / 5.0;
+            o->late_hip[r][k] = lh;
+            for (int j = 0; j < 3; j++) {
+                const double *y = (*M)[r][k][j], *l = (*M)[RT_LAB][k][j];
+                double w = 0, se = 0;
+                size_t np = 0;
+                for (int i = 0; i < NPTS - 1; i++)
+                    if (limb_phase((i + 0.5) / 100.0, d) == PH_SWING)
+                        w += fabs(0.5 * (y[i] + y[i + 1]) *
+                                  gp_deg_to_rad(c->ang[k][j][i + 1] - c->ang[k][j][i]));
+                for (int i = 0; i < NPTS; i++)
+                    if (limb_phase(i / 100.0, d) == PH_SWING) {
+                        se += (y[i] - l[i]) * (y[i] - l[i]);
+                        np++;
+                    }
+                o->w[r][k][j] = w;
+                o->rmse[r][k][j] = np ? sqrt(se / (double)np) : (double)NAN;
+            }
+        }
+    rc = 0;
+fail:
+    if (rc != 0)
+        fprintf(stderr, "validate_ren: fifth pass: %s\n", err[0] ? err : "failed");
+    free(M);
+    free(buf);
+    vd_table_free(&t);
+    return rc;
+}
+
+static double route_sum(const double w[2][3]) { return sum3(w[0]) + sum3(w[1]); }
+
+/* The fifth pass's table and sentence (OpenSim's subject01 only). */
+static int route_md(FILE *f, const char *opensim)
+{
+    char err[VD_ERR_LEN];
+    condition cd;
+    if (load_opensim(opensim, &cd, err) != 0) {
+        fprintf(stderr, "validate_ren: %s\n", err);
+        return -1;
+    }
+    const gp_ren_input in = {cd.speed, cd.period, cd.ds_s, cd.mass, cd.height};
+    route_diag o;
+    if (route_diagnose(opensim, &in, &cd, &o) != 0)
+        return -1;
+    fprintf(f, "### The swing leg by the lab's own route: which step departs from OpenSim's ID? "
+               "(issue 18, fifth pass)\n\n"
+               "OpenSim's subject01 only, each leg in its own swing (from 0.5 + d of its cycle, "
+               "as above). The swing leg's moments are computed as OpenSim's ID does, with the "
+               "project's body layer (gp_body.h, Newton-Euler from the unloaded foot up): the "
+               "scaled model's segments as raw/subject01.osim gives them (femur, tibia, talus + "
+               "calcaneus + toes: masses, Izz and the COMs where the .osim puts them, off the "
+               "segment's axis where it does), the hip centre at its place in the pelvis frame "
+               "(pelvis_tx, pelvis_ty, pelvis_tilt), the ankle at its place in the tibia frame, "
+               "and the knee as the .osim's CustomJoint: the tibia's origin slides in the "
+               "femur frame as knee_angle moves it (its two SimmSplines, taken as linear "
+               "between the knots as validate-id's case C does, their slope and curvature by "
+               "central differences over +/-0.1 rad), and the knee's generalized force "
+               "includes the knee force's work along that slide. The coordinates are smoothed "
+               "and differentiated by a cubic Savitzky-Golay filter of %zu samples at 60 Hz "
+               "(gp_savgol.h; validate-id's choice, its cut-off near OpenSim's 6 Hz by "
+               "Schafer's rule; OpenSim itself low-passes at 6 Hz and differentiates splines). "
+               "Rows, one step at a time: (a) the 60 Hz frames (`frames_ik_id_60Hz.csv`), the "
+               "moments then interpolated to the 101 points; (b) the same coordinates "
+               "resampled to the 101-point cycle (the files' angles, the pelvis at the files' "
+               "times), three periods end to end and the same filter at the cycle's rate (%zu "
+               "samples); (b') the 101-point cycle as 5th-order Fourier series low-passed at "
+               "6 Hz (the Ren pipeline's representation, each side's own angles); (c) the Ren "
+               "pipeline's own kinematics in the fourth pass's *all the lab's at once*: its "
+               "segment angles (the right side's, for both legs: the model is symmetric) less "
+               "the constant %.1f deg they carry against OpenSim's segment rotations, and its "
+               "hip on the measured hip path; (d) the Ren pipeline's own inverse dynamics on "
+               "them (rigid segments of the model's lengths, the knee a pin on the thigh's "
+               "axis, the COMs on the axes). Work [J] is the lab's rule (sum of |M dtheta| "
+               "over the 101-point intervals) with each row's moment and the lab's joint "
+               "angles, so rows differ by their moments alone; total (hip / knee), both legs. "
+               "Hip moment: OpenSim's sign (flexor +), mean over 80-84 %% of the cycle. RMSE "
+               "against OpenSim's ID over the swing at the 101 points [N m]:\n\n",
+            2 * o.sg_frames.half_window + 1, 2 * o.sg_cycle.half_window + 1, o.ren_offset_deg);
+    fprintf(f, "| step | swing work, both legs [J] | right | left | hip moment at 80-84 %%, "
+               "right / left [N m] | RMSE hip / knee / ankle, right [N m] | left [N m] |\n"
+               "| --- | --- | --- | --- | --- | --- | --- |\n");
+    for (int r = 0; r < RT_COUNT; r++) {
+        double both[3];
+        for (int j = 0; j < 3; j++)
+            both[j] = o.w[r][0][j] + o.w[r][1][j];
+        fprintf(f, "| %s |", rt_label[r]);
+        swing_cell(f, both);
+        swing_cell(f, o.w[r][0]);
+        swing_cell(f, o.w[r][1]);
+        fprintf(f, " %.1f / %.1f |", o.late_hip[r][0], o.late_hip[r][1]);
+        if (r == RT_LAB)
+            fprintf(f, " - | - |\n");
+        else
+            fprintf(f, " %.1f / %.1f / %.1f | %.1f / %.1f / %.1f |\n", o.rmse[r][0][0],
+                    o.rmse[r][0][1], o.rmse[r][0][2], o.rmse[r][1][0], o.rmse[r][1][1],
+                    o.rmse[r][1][2]);
+    }
+    const double wl = route_sum(o.w[RT_LAB]);
+    double step[RT_COUNT];
+    int big = RT_FRAMES;
+    for (int r = RT_FRAMES; r < RT_COUNT; r++) {
+        step[r] = route_sum(o.w[r]) - route_sum(o.w[r - 1]);
+        if (fabs(step[r]) > fabs(step[big]))
+            big = r;
+    }
+    const double ex = route_sum(o.w[RT_REN_ID]) - wl;
+    fprintf(f, "\nAt the 60 Hz frames themselves, route (a) is %.1f / %.1f / %.1f N m RMS from "
+               "OpenSim's swing moments (hip / knee / ankle, right; %zu frames) and %.1f / %.1f / "
+               "%.1f N m (left; %zu frames): the lab's route reproduces the lab's swing moments "
+               "(the route carries no ground load, so only the swing is compared; validate-id's "
+               "case C, the same mechanics with the ground's load, is within 3.5-4.9 %% of each "
+               "moment's range over whole cycles). The same route with the knee's slide frozen "
+               "gives back the Ren pipeline's mechanics (d1) on the same kinematics to %.2f N m "
+               "RMS (two codings of one rigid leg; what is left is the COMs' and the knee's "
+               "sub-centimetre offsets from the segments' axes), so (c) to (d1) is the knee's "
+               "slide alone. Segment lengths, thigh / shank [m]: OpenSim's %.3f / %.3f (hip to "
+               "the tibia's origin at full extension; the tibia's origin to the ankle), the "
+               "model's %.3f / %.3f. Row (d) by the model's own measure (|P| over 200 samples, "
+               "the fourth pass's column) is %.1f J.\n\n",
+            o.rmse_frames[0][0], o.rmse_frames[0][1], o.rmse_frames[0][2], o.swing_frames[0],
+            o.rmse_frames[1][0], o.rmse_frames[1][1], o.rmse_frames[1][2], o.swing_frames[1],
+            o.rigid_rms_Nm, o.len_m[0][0], o.len_m[0][1], o.len_m[1][0], o.len_m[1][1], o.own_J);
+    fprintf(f, "Step by step (the lab's rule throughout), the swing work goes from the lab's "
+               "%.1f J to %.1f J in the Ren pipeline's own inverse dynamics, %+.1f J: %+.1f J "
+               "from OpenSim's ID to the lab's route on its frames (a), %+.1f J from resampling "
+               "to 101 points (b), %+.1f J from the 5th-order low-passed series (b'), %+.1f J "
+               "from the rest of the Ren pipeline's kinematics (c: the right leg's angles for "
+               "both legs and the measured hip path's series), %+.1f J from its pin knee (d1), "
+               "%+.1f J from its segment lengths (d2) and %+.1f J from the %.1f deg its angles "
+               "carry (d). The kinematics' steps (b' and c) come to %+.1f J, the mechanics' (d1 "
+               "to d) to %+.1f J; the largest single step, %s, carries %.0f %% of the %.1f J. Late in the swing (80-84 %% of "
+               "the cycle) the hip's flexor moment rises from the lab's %.1f / %.1f N m (right / "
+               "left) through %.1f / %.1f (a) and %.1f / %.1f (c) to %.1f / %.1f (d).\n\n",
+            wl, route_sum(o.w[RT_REN_ID]), ex, step[RT_FRAMES], step[RT_CYCLE], step[RT_FOURIER],
+            step[RT_REN_KIN], step[RT_REN_RIGID], step[RT_REN_LEN], step[RT_REN_ID],
+            o.ren_offset_deg, step[RT_FOURIER] + step[RT_REN_KIN],
+            step[RT_REN_RIGID] + step[RT_REN_LEN] + step[RT_REN_ID], rt_label[big],
+            100 * step[big] / ex, ex,
+            o.late_hip[RT_LAB][0], o.late_hip[RT_LAB][1], o.late_hip[RT_FRAMES][0],
+            o.late_hip[RT_FRAMES][1], o.late_hip[RT_REN_KIN][0], o.late_hip[RT_REN_KIN][1],
+            o.late_hip[RT_REN_ID][0], o.late_hip[RT_REN_ID][1]);
+    return 0;
+}
+
 /* ---- the starts map (issue 18): how the families appear as starts grow -- */
 
 /* One case solved from n starts (the rule of the default options): the
@@ -3368,7 +4023,9 @@ int main(int argc, char **argv)
     }
     if (swing_out) {
         FILE *fs = fopen(swing_out, "w");
-        const int rs = fs ? swing_md(fs, conds, dir, opensim) : -1;
+        const int rs = fs ? (swing_md(fs, conds, dir, opensim) != 0 ||
+                             (opensim && route_md(fs, opensim) != 0))
+                          : -1;
         if (fs)
             fclose(fs);
         vd_json_free(&meta);
@@ -3390,7 +4047,8 @@ int main(int argc, char **argv)
     gp_solve_result r;
     opt_table ot;
     memset(&ot, 0, sizeof ot);
-    if (measured_summary_md(f, conds, dir, opensim) != 0 || swing_md(f, conds, dir, opensim) != 0)
+    if (measured_summary_md(f, conds, dir, opensim) != 0 || swing_md(f, conds, dir, opensim) != 0 ||
+        (opensim && route_md(f, opensim) != 0))
         return 1;
     if (paper_starts == 0)
         goto measured; /* --paper-starts 0: no paper's case */
