@@ -3916,11 +3916,43 @@ static int check_tilt(const char *dir, const char *opensim)
         const int sok = swing_diagnose(&in, &c, &sd) == 0;
         const double sdev = sok ? fabs(sum3(sd.w[SW_MODEL]) - sum3(sd.model_J)) / sum3(sd.model_J)
                                 : (double)NAN;
+        /* issue 18, fifth pass (OpenSim only): the lab's route on the 60 Hz
+         * frames must reproduce OpenSim's own swing moments, hip and knee
+         * within 5 N m RMS on each side (validate-id's case C, the same
+         * mechanics with the ground's load, is at 3.5-4.9 % of each moment's
+         * range over whole cycles, about 4-6 N m at the hip; a lost hip
+         * offset, COM or sign moves the swing moments by 10 N m or more);
+         * frozen at the knee, the route must give back the Ren pipeline's rigid
+         * mechanics on the same kinematics within 0.5 N m RMS (the same rigid
+         * leg coded twice; only sub-centimetre COM offsets differ, 0.16 N m);
+         * and the table must be finite, its row (d) by the model's measure the
+         * fourth pass's `all the lab's at once` to 1e-6 */
+        route_diag rd;
+        const int rok = ci >= nc && sok && route_diagnose(opensim, &in, &c, &rd) == 0;
+        double rworst = NAN;
+        int rfin = rok;
+        if (rok) {
+            rworst = 0;
+            for (int k = 0; k < 2; k++)
+                for (int j = 0; j < 2; j++)
+                    rworst = fmax(rworst, rd.rmse_frames[k][j]);
+            for (int r = 0; r < RT_COUNT; r++)
+                for (int k = 0; k < 2; k++) {
+                    rfin = rfin && isfinite(rd.late_hip[r][k]);
+                    for (int j = 0; j < 3; j++)
+                        rfin = rfin && isfinite(rd.w[r][k][j]) && rd.w[r][k][j] > 0 &&
+                               (r == RT_LAB || isfinite(rd.rmse[r][k][j]));
+                }
+            for (int k = 0; k < 2; k++)
+                for (int j = 0; j < 3; j++)
+                    rfin = rfin && isfinite(rd.rmse_frames[k][j]);
+        }
+        const double all_J = sok ? sum3(sd.w[SW_ALL]) : (double)NAN;
         const struct {
             const char *name;
             int ok;
             double a, b;
-        } t[9] = {
+        } t[12] = {
             {"tilt", finite && hi - lo >= 1.0 && hi - lo <= 15.0, lo, hi},
             {"before", ev && now.energy_J < before.energy_J, now.energy_J, before.energy_J},
             {"base", ev && mid.energy_J < now.energy_J, mid.energy_J, now.energy_J},
@@ -3940,10 +3972,17 @@ static int check_tilt(const char *dir, const char *opensim)
                              c.lab_seg[0].mass_kg > 0 && c.lab_seg[1].mass_kg > 0 &&
                              c.lab_seg[2].mass_kg > 0,
              c.lab_mass_kg, c.mass},
+            {"route-frames", rok && isfinite(rworst) && rworst <= 5.0 &&
+                                 rd.swing_frames[0] >= 15 && rd.swing_frames[1] >= 15,
+             rworst, rok ? (double)rd.swing_frames[0] : (double)NAN},
+            {"route-rigid", rok && rd.rigid_rms_Nm <= 0.5, rok ? rd.rigid_rms_Nm : (double)NAN,
+             0.5},
+            {"route-table", rfin && fabs(rd.own_J - all_J) <= 1e-6 * all_J,
+             rok ? rd.own_J : (double)NAN, all_J},
         };
         /* the trunk, plates' CoP, hip path and lab's masses only where measured */
-        const int wb[5] = {0, 1, 2, 3, 6}, os[9] = {0, 1, 2, 3, 4, 5, 6, 7, 8};
-        const int nt = ci < nc ? 5 : 9;
+        const int wb[5] = {0, 1, 2, 3, 6}, os[12] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11};
+        const int nt = ci < nc ? 5 : 12;
         for (int kk = 0; kk < nt; kk++) {
             const int k = ci < nc ? wb[kk] : os[kk];
             printf("[ RUN      ] %s %s\n", t[k].name, c.file);
