@@ -163,7 +163,7 @@ t_restart_hits() {
 t_locked_db_still_serves() {
     # Another process holds the write lock: the put fails after the busy
     # timeout, the prediction is served, the failure counted.
-    ( printf "BEGIN IMMEDIATE;\nINSERT INTO cache VALUES ('lock','x',x'00',0,0);\n"; sleep 3; printf 'ROLLBACK;\n' ) |
+    ( printf "BEGIN IMMEDIATE;\nINSERT INTO cache (key, model_version, body, created_ms, last_used_ms) VALUES ('lock','x',x'00',0,0);\n"; sleep 3; printf 'ROLLBACK;\n' ) |
         sqlite3 "$DB" &
     lockpid=$!
     sleep 0.5
