@@ -646,18 +646,17 @@ __attribute__((target("avx2"))) static size_t list_avx2(char *buf, const double 
             *p++ = ',';
         }
     }
-    for (; i < n; i++) {
-        const size_t len = gp_fmt_g(p, v[i], 7);
-        if (len == 0) {
-            buf[0] = '\0';
-            return 0;
-        }
-        p += len;
-        *p++ = ',';
+    if (i == n) { /* the last comma out */
+        if (n > 0)
+            *--p = '\0';
+        return (size_t)(p - buf);
     }
-    if (n > 0)
-        *--p = '\0';
-    return (size_t)(p - buf);
+    const size_t len = list_scalar(p, v + i, n - i, 7); /* the last n mod 4 */
+    if (len == 0) {
+        buf[0] = '\0';
+        return 0;
+    }
+    return (size_t)(p + len - buf);
 }
 #endif
 

@@ -110,35 +110,8 @@ static const char *conv_unit(enum conv c, gp_api_normalisation norm)
     }
 }
 
-static double conv_apply(enum conv c, gp_api_normalisation norm, double v, double mass)
-{
-    switch (c) {
-    case C_ANGLE: return gp_rad_to_deg(v);
-    case C_MOMENT: return norm == GP_API_NORM_BODY_MASS ? gp_moment_per_kg(v, mass) : v;
-    case C_FORCE: return norm == GP_API_NORM_BODY_MASS ? gp_force_to_percent_bw(v, mass) : v;
-    default: return v;
-    }
-}
-
-static const char *phase_name(unsigned char p)
-{
-    const char *n = gp_gait_phase_name((gp_gait_phase)p);
-    return n != NULL ? n : "unknown";
-}
-
-static const char *norm_name(gp_api_normalisation n)
-{
-    return n == GP_API_NORM_BODY_MASS ? "body_mass" : "none";
-}
-
-static const char *variant_name(gp_zhao_variant v)
-{
-    const char *n = gp_zhao_variant_name(v);
-    return n != NULL ? n : "unknown";
-}
-
 /** v[0..n) in the unit of c, into t[0..n) (or v itself when nothing
- *  converts): each value exactly as conv_apply gives it. */
+ *  converts): gp_units.h's conversions, the one place the units meet. */
 static const double *conv_block(enum conv c, gp_api_normalisation norm, const double *v,
                                 double *t, size_t n, double mass)
 {
@@ -156,6 +129,29 @@ static const double *conv_block(enum conv c, gp_api_normalisation norm, const do
         return t;
     default: return v;
     }
+}
+
+static double conv_apply(enum conv c, gp_api_normalisation norm, double v, double mass)
+{
+    double t;
+    return *conv_block(c, norm, &v, &t, 1, mass);
+}
+
+static const char *phase_name(unsigned char p)
+{
+    const char *n = gp_gait_phase_name((gp_gait_phase)p);
+    return n != NULL ? n : "unknown";
+}
+
+static const char *norm_name(gp_api_normalisation n)
+{
+    return n == GP_API_NORM_BODY_MASS ? "body_mass" : "none";
+}
+
+static const char *variant_name(gp_zhao_variant v)
+{
+    const char *n = gp_zhao_variant_name(v);
+    return n != NULL ? n : "unknown";
 }
 
 static void json_array(gp_strbuf *b, const double *v, size_t n, enum conv c,
@@ -300,34 +296,16 @@ static void render_json(gp_strbuf *b, const gp_api_request *req, const gp_zhao_r
     gp_strbuf_put(b, ",\"time_s\":");
     json_array(b, r->time_s, n, C_NONE, norm, mass);
     gp_strbuf_put(b, ",\"phase\":[");
-    {
-        /* each name's length once per phase, not a strlen per sample */
-        const char *name[256];
-        size_t nlen[256];
-        for (size_t i = 0; i < n; i++) /* the names of the phases present */
-            name[r->phase[i]] = NULL;
-        for (size_t i = 0; i < n; i++)
-            if (name[r->phase[i]] == NULL) {
-                name[r->phase[i]] = phase_name(r->phase[i]);
-                nlen[r->phase[i]] = strlen(name[r->phase[i]]);
-            }
-        size_t need = 0;
-        for (size_t i = 0; i < n; i++)
-            need += nlen[r->phase[i]] + 3;
-        gp_strbuf_reserve(b, need);
-        if (!b->failed) {
-            char *p = b->p + b->len;
-            for (size_t i = 0; i < n; i++) {
-                if (i)
-                    *p++ = ',';
-                *p++ = '"';
-                memcpy(p, name[r->phase[i]], nlen[r->phase[i]]);
-                p += nlen[r->phase[i]];
-                *p++ = '"';
-            }
-            *p = '\0';
-            b->len = (size_t)(p - b->p);
+    const char *pname = NULL; /* the phases come in runs: a name's length once a run */
+    size_t plen = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (i == 0 || r->phase[i] != r->phase[i - 1]) {
+            pname = phase_name(r->phase[i]);
+            plen = strlen(pname);
         }
+        gp_strbuf_add(b, i ? ",\"" : "\"", i ? 2 : 1);
+        gp_strbuf_add(b, pname, plen);
+        gp_strbuf_add(b, "\"", 1);
     }
     gp_strbuf_put(b, "],\"left\":");
     json_side(b, r, &r->left, n, norm, mass);

@@ -567,6 +567,15 @@ static int parse_integer(const char *s, long long *out)
     return 1;
 }
 
+/** What a query-string field wants, for its error messages. */
+static void kv_wanted(int id, char *buf, size_t len)
+{
+    if (FIELDS[id].kind == K_STRING)
+        snprintf(buf, len, "a name");
+    else
+        what_is_wanted(id, buf, len);
+}
+
 gp_status gp_api_parse_kv(const gp_api_kv *pairs, size_t n, gp_api_request *out,
                           gp_api_error *err)
 {
@@ -596,34 +605,28 @@ gp_status gp_api_parse_kv(const gp_api_kv *pairs, size_t n, gp_api_request *out,
             failed = 1;
             continue;
         }
-        /* what the field wants, for the two messages below: written only
-         * when one is (three snprintf per request otherwise) */
-        char want[96];
-        double num = 0.0;
-        const int num_ok = FIELDS[id].kind == K_NUMBER && parse_double(val, &num);
-        if (val == NULL || *val == '\0' || (FIELDS[id].kind == K_NUMBER && !num_ok)) {
-            if (FIELDS[id].kind == K_STRING)
-                snprintf(want, sizeof want, "a name");
-            else
-                what_is_wanted(id, want, sizeof want);
-        }
+        char want[96]; /* what the field wants: written only for a message */
         if (val == NULL || *val == '\0') {
+            kv_wanted(id, want, sizeof want);
             gp_api_error_add(err, 422, "invalid_type", FIELDS[id].name, "%s needs a value: %s",
                              FIELDS[id].name, want);
             failed = 1;
             continue;
         }
         switch (FIELDS[id].kind) {
-        case K_NUMBER:
-            if (!num_ok) {
+        case K_NUMBER: {
+            double v;
+            if (!parse_double(val, &v)) {
+                kv_wanted(id, want, sizeof want);
                 gp_api_error_add(err, 422, "invalid_number", FIELDS[id].name,
                                  "%s must be %s, written as a decimal (got '%.32s')",
                                  FIELDS[id].name, want, val);
                 failed = 1;
                 continue;
             }
-            st = set_number(&a, id, num, err);
+            st = set_number(&a, id, v, err);
             break;
+        }
         case K_INTEGER: {
             long long v;
             if (!parse_integer(val, &v)) {

@@ -65,4 +65,16 @@ gp_status gp_savgol_weights(const gp_savgol_spec *spec, unsigned deriv,
 gp_status gp_savgol_filter(const gp_savgol_spec *spec, unsigned deriv, double dt_s,
                            const double *x, size_t n, double *out);
 
+/**
+ * Schafer's rule for the -3 dB cut-off of a smoothing Savitzky-Golay filter
+ * (Schafer, IEEE Signal Process. Mag. 28(4):111, 2011, eq. 11):
+ * f_c / (f_s / 2) ~ (order + 1) / (3.2 m - 4.6). gp_savgol_cutoff_hz gives
+ * f_c [Hz] of the filter at sampling rate rate_hz [Hz];
+ * gp_savgol_half_window_for_cutoff the half window m whose f_c is nearest
+ * cutoff_hz (the rule solved for m, rounded), for choosing a filter beside a
+ * lab's low-pass.
+ */
+double gp_savgol_cutoff_hz(const gp_savgol_spec *spec, double rate_hz);
+size_t gp_savgol_half_window_for_cutoff(unsigned order, double rate_hz, double cutoff_hz);
+
 #endif /* GP_SAVGOL_H */

@@ -175,3 +175,14 @@ gp_status gp_savgol_filter(const gp_savgol_spec *spec, unsigned deriv, double dt
     }
     return GP_OK;
 }
+
+/* Schafer (2011) eq. 11, both ways (gp_savgol.h) */
+double gp_savgol_cutoff_hz(const gp_savgol_spec *spec, double rate_hz)
+{
+    return (spec->order + 1) / (3.2 * (double)spec->half_window - 4.6) * (rate_hz / 2.0);
+}
+
+size_t gp_savgol_half_window_for_cutoff(unsigned order, double rate_hz, double cutoff_hz)
+{
+    return (size_t)lround(((order + 1) * (rate_hz / 2.0) / cutoff_hz + 4.6) / 3.2);
+}

@@ -211,6 +211,19 @@ static void test_high_order(void **state)
         TU_NEAR(y[i], poly(-1.0 + 0.025 * i, 1), 1e-7);
 }
 
+/* Schafer's rule (gp_savgol.h) by hand: cubic, m = 8 at 60 Hz gives
+ * 4 / (3.2 * 8 - 4.6) * 30 = 5.714 Hz; asked for 6 Hz at 60 Hz the rule
+ * solved for m is (4 * 30 / 6 + 4.6) / 3.2 = 7.69, so m = 8; at 600 Hz,
+ * (4 * 300 / 6 + 4.6) / 3.2 = 63.94 -> 64. 1e-12 Hz: rounding of the last bits. */
+static void test_cutoff_rule(void **state)
+{
+    (void)state;
+    const gp_savgol_spec sg = {8, 3};
+    assert_true(fabs(gp_savgol_cutoff_hz(&sg, 60.0) - 4.0 / 21.0 * 30.0) < 1e-12);
+    assert_int_equal(gp_savgol_half_window_for_cutoff(3, 60.0, 6.0), 8);
+    assert_int_equal(gp_savgol_half_window_for_cutoff(3, 600.0, 6.0), 64);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -221,6 +234,7 @@ int main(void)
         cmocka_unit_test(test_sine_derivatives),
         cmocka_unit_test(test_errors),
         cmocka_unit_test(test_high_order),
+        cmocka_unit_test(test_cutoff_rule),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

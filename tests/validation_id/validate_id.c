@@ -419,11 +419,11 @@ int main(int argc, char **argv)
     /* Savitzky-Golay: cubic; half window from Schafer (2011, IEEE Signal
      * Process. Mag. 28:111) f_c/(f_s/2) ~ (N+1)/(3.2 M - 4.6) so that the
      * cut-off sits near OpenSim's 6 Hz low-pass (walk_Setup_ID.xml). */
-    const double fc = 6.0, fnyq = walk->rate_hz / 2.0;
+    const double fc = 6.0;
     const unsigned order = 3;
-    const size_t m_sg = (size_t)lround(((order + 1) * fnyq / fc + 4.6) / 3.2);
-    const double fc_eff = (order + 1) / (3.2 * (double)m_sg - 4.6) * fnyq;
+    const size_t m_sg = gp_savgol_half_window_for_cutoff(order, walk->rate_hz, fc);
     const gp_savgol_spec sg = {m_sg, order};
+    const double fc_eff = gp_savgol_cutoff_hz(&sg, walk->rate_hz);
 
     side_t sides[2];
     gp_boon_result res[2], res_b[2], res_c[2], res_sg[2][NVAR_SG];
@@ -707,9 +707,9 @@ int main(int argc, char **argv)
         snprintf(labs[0], sizeof labs[0], "hip centre of the OpenSim model, carried by the pelvis markers");
         snprintf(labs[1], sizeof labs[1], "whole trial (frames %zu-%zu), not one cycle", m_sg, n - 1 - m_sg);
         snprintf(labs[2], sizeof labs[2], "SG window %zu (cut-off ~%.1f Hz)", 2 * sg_m[0] + 1,
-                 (order + 1) / (3.2 * (double)sg_m[0] - 4.6) * fnyq);
+                 gp_savgol_cutoff_hz(&(gp_savgol_spec){sg_m[0], order}, walk->rate_hz));
         snprintf(labs[3], sizeof labs[3], "SG window %zu (cut-off ~%.1f Hz)", 2 * sg_m[1] + 1,
-                 (order + 1) / (3.2 * (double)sg_m[1] - 4.6) * fnyq);
+                 gp_savgol_cutoff_hz(&(gp_savgol_spec){sg_m[1], order}, walk->rate_hz));
         snprintf(labs[4], sizeof labs[4], "plate free moment left out (the paper's Q3)");
         for (int k = 0; k < 5; k++)
             fprintf(md, "| %s | %s | %.1f %% | %.1f %% | %.1f %% | %.3f / %.3f / %.3f |\n",

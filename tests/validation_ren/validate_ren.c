@@ -2639,6 +2639,17 @@ static const char *const sw_label[SW_COUNT] = {
 /* OpenSim's ID low-pass on the coordinates (raw/walk_Setup_ID.xml) [Hz] */
 #define LAB_LOWPASS_HZ 6.0
 
+/* the 6 Hz low-pass (a zero-lag 4th-order Butterworth's magnitude) on a
+ * series' harmonics, period T [s] */
+static void lowpass_series(double *cf, double T)
+{
+    for (int h = 1; h <= GP_REN_ORDER; h++) {
+        const double fr = h / T / LAB_LOWPASS_HZ, g = 1.0 / (1.0 + fr * fr * fr * fr);
+        cf[2 * h - 1] *= g;
+        cf[2 * h] *= g;
+    }
+}
+
 typedef struct swing_ctx {
     const gp_ren_model *m;
     const double *x;
@@ -2828,11 +2839,7 @@ static int swing_diagnose(const gp_ren_input *in, const condition *c, swing_diag
     double xl[GP_REN_NX];
     memcpy(xl, x, sizeof xl);
     for (int j = 0; j < 4; j++)
-        for (int h = 1; h <= GP_REN_ORDER; h++) {
-            const double fr = h / T / LAB_LOWPASS_HZ, g = 1.0 / (1.0 + fr * fr * fr * fr);
-            xl[j * GP_REN_NCOEF + 2 * h - 1] *= g;
-            xl[j * GP_REN_NCOEF + 2 * h] *= g;
-        }
+        lowpass_series(xl + j * GP_REN_NCOEF, T);
     q[SW_LOWPASS].x = xl;
     q[SW_ALL] = q[SW_LABSEG];
     q[SW_ALL].x = xl;
@@ -3200,8 +3207,7 @@ static void lab_leg_from_q(const condition *c, const gp_angle q[LQ_COUNT], doubl
 static gp_savgol_spec lab_savgol(double dt)
 {
     const unsigned order = 3;
-    const double fnyq = 0.5 / dt;
-    const gp_savgol_spec sg = {(size_t)lround(((order + 1) * fnyq / LAB_LOWPASS_HZ + 4.6) / 3.2),
+    const gp_savgol_spec sg = {gp_savgol_half_window_for_cutoff(order, 1.0 / dt, LAB_LOWPASS_HZ),
                                order};
     return sg;
 }
@@ -3231,17 +3237,6 @@ static gp_angle series_at(const double *cf, double u, double T)
         r.alpha_rad_s2 -= kw * kw * (a * co + b * si) / (T * T);
     }
     return r;
-}
-
-/* the 6 Hz low-pass (SW_LOWPASS's zero-lag Butterworth magnitude) on a
- * series' harmonics, period T [s] */
-static void lowpass_series(double *cf, double T)
-{
-    for (int h = 1; h <= GP_REN_ORDER; h++) {
-        const double fr = h / T / LAB_LOWPASS_HZ, g = 1.0 / (1.0 + fr * fr * fr * fr);
-        cf[2 * h - 1] *= g;
-        cf[2 * h] *= g;
-    }
 }
 
 /* the fifth pass's figures, [row][side 0 right, 1 left][joint] */
