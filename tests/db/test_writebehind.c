@@ -79,6 +79,19 @@ static int has(gp_db *db, const char *key, const char *want)
 }
 
 /** Rows in the file as another connection sees them. */
+/**
+ * Take SQLite's write lock from a second connection. The cache's writer can
+ * still hold it for a moment after its rows are visible (a reader sees a WAL
+ * commit before the writer thread releases the lock, and a loaded machine
+ * can preempt it in between), so this waits for it like any other writer:
+ * a busy timeout of 5 s, far above the microseconds that window lasts.
+ */
+static void take_write_lock(sqlite3 *locker)
+{
+    assert_int_equal(sqlite3_busy_timeout(locker, 5000), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(locker, "BEGIN IMMEDIATE", NULL, NULL, NULL), SQLITE_OK);
+}
+
 static long long file_rows(const char *path)
 {
     sqlite3 *d;
@@ -172,7 +185,7 @@ static void test_full_queue_skips_in_drop_mode(void **state)
     assert_int_equal(gp_db_open(&cfg, &db, err, sizeof err), GP_DB_OK);
     sqlite3 *locker;
     assert_int_equal(sqlite3_open(f->path, &locker), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(locker, "BEGIN IMMEDIATE", NULL, NULL, NULL), SQLITE_OK);
+    take_write_lock(locker);
     char body[2001];
     memset(body, 'x', 2000);
     body[2000] = '\0';
@@ -228,7 +241,7 @@ static void test_locked_reports_and_stays_intact(void **state)
 
     sqlite3 *locker;
     assert_int_equal(sqlite3_open(f->path, &locker), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(locker, "BEGIN IMMEDIATE", NULL, NULL, NULL), SQLITE_OK);
+    take_write_lock(locker);
     put(db, "during", "2");
     assert_true(has(db, "during", "2")); /* queued: still served */
     for (int i = 0; i < 1000 && atomic_load(&e.calls) == 0; i++)
