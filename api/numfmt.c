@@ -658,23 +658,293 @@ __attribute__((target("avx2"))) static size_t list_avx2(char *buf, const double 
     }
     return (size_t)(p + len - buf);
 }
+
+/* ---- AVX-512: eight numbers per iteration, placed without a lane loop ----
+ *
+ * The same decisions as list_avx2 (and so as fmt_normal's double path),
+ * lane for lane, on eight lanes: native 64-bit compares into masks, the
+ * tables read by two-register permutes (vpermt2pd, 16 entries), the floor
+ * and truncation as one conversion (vcvttpd2qq of the positive product: the
+ * scalar's (int64_t) cast). Zero and -0.0 (a quarter of the GRF samples of
+ * a swing phase) are placed here too, as "0" and "-0" (gp_fmt_g's bytes):
+ * digit word 0, e = 0. Each number is then built in its own 16-byte slot by
+ * one vpshufb per four numbers, from a control row picked by e and the sign
+ * (FORM512: '-' first when negative, the form of e, the comma at byte 15);
+ * its length (sign + form of e + digits without trailing zeros, those from
+ * vplzcntq of the digit word) gives the slot's byte mask, bytes [0, len) and
+ * byte 15; vpcompressb (register form: its memory form is slow on Zen 4)
+ * joins four slots, one 64-byte store writes them, the pointer advances by
+ * the mask's popcount. A group of four with a lane to hand to gp_fmt_g
+ * (not a normal double or zero, decimal exponent outside -4..6, near a tie,
+ * rounding to 10^7) is written slot by slot instead. The last n mod 8 numbers
+ * come in by a masked load (the missing lanes read as +0.0, masked out of
+ * the byte masks) and go out by a masked store.
+ *
+ * Stores stay inside n * (GP_FMT_G_MAX + 1) + 1 bytes: every number with its
+ * comma takes at most GP_FMT_G_MAX bytes, so with i numbers written p <= buf
+ * + 32 i; a full group's stores end by p + 60 + 64 <= buf + 32 i + 124, and
+ * slot by slot by buf + 32 (i + 7) + 32, both within 33 (i + 8) + 1; the last
+ * group's masked store writes only its own bytes, its slot-by-slot route ends
+ * by buf + 32 (i + j) + 32 for lane j < n - i. */
+
+/* Rows (e + 4) + 11 * (v < 0) for e = -4..6; the source slot is the 8 digit
+ * bytes (0..7), '.' (8), '0' (9), '-' (10), ',' (11); 0x80 writes 0. The
+ * tests compare every row's bytes with gp_fmt_g's. */
+#define AVX512_TARGET "avx512f,avx512bw,avx512dq,avx512cd,avx512vbmi2,popcnt"
+
+static const unsigned char FORM512[22][16] __attribute__((aligned(16))) = {
+    {0x09, 0x08, 0x09, 0x09, 0x09, 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x0b}, /* e = -4 */
+    {0x09, 0x08, 0x09, 0x09, 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x0b}, /* e = -3 */
+    {0x09, 0x08, 0x09, 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = -2 */
+    {0x09, 0x08, 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = -1 */
+    {0x00, 0x08, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = 0 */
+    {0x00, 0x01, 0x08, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = 1 */
+    {0x00, 0x01, 0x02, 0x08, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = 2 */
+    {0x00, 0x01, 0x02, 0x03, 0x08, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = 3 */
+    {0x00, 0x01, 0x02, 0x03, 0x04, 0x08, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = 4 */
+    {0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x08, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = 5 */
+    {0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x08, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = 6 */
+    {0x0a, 0x09, 0x08, 0x09, 0x09, 0x09, 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x0b}, /* e = -4, '-' */
+    {0x0a, 0x09, 0x08, 0x09, 0x09, 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x0b}, /* e = -3, '-' */
+    {0x0a, 0x09, 0x08, 0x09, 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x0b}, /* e = -2, '-' */
+    {0x0a, 0x09, 0x08, 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = -1, '-' */
+    {0x0a, 0x00, 0x08, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = 0, '-' */
+    {0x0a, 0x00, 0x01, 0x08, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = 1, '-' */
+    {0x0a, 0x00, 0x01, 0x02, 0x08, 0x03, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = 2, '-' */
+    {0x0a, 0x00, 0x01, 0x02, 0x03, 0x08, 0x04, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = 3, '-' */
+    {0x0a, 0x00, 0x01, 0x02, 0x03, 0x04, 0x08, 0x05, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = 4, '-' */
+    {0x0a, 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x08, 0x06, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = 5, '-' */
+    {0x0a, 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x08, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = 6, '-' */
+};
+
+/** Four slots (lanes lo..lo+3 of the eight) written at p, the comma after
+ *  each; returns the new end, NULL if a lane is NaN or infinite. */
+__attribute__((target(AVX512_TARGET)))
+static ALWAYS_INLINE char *put4_avx512(char *p, const double *v, __m512i src, const int64_t *row,
+                                       __m512i lens, uint64_t km, unsigned fl, int lo,
+                                       int cnt_lanes, int last)
+{
+    const unsigned char *f0 = FORM512[row[lo]], *f1 = FORM512[row[lo + 1]],
+                        *f2 = FORM512[row[lo + 2]], *f3 = FORM512[row[lo + 3]];
+    __m512i ctrl = _mm512_castsi128_si512(_mm_load_si128((const __m128i *)(const void *)f0));
+    ctrl = _mm512_inserti32x4(ctrl, _mm_load_si128((const __m128i *)(const void *)f1), 1);
+    ctrl = _mm512_inserti32x4(ctrl, _mm_load_si128((const __m128i *)(const void *)f2), 2);
+    ctrl = _mm512_inserti32x4(ctrl, _mm_load_si128((const __m128i *)(const void *)f3), 3);
+    const __m512i slots = _mm512_shuffle_epi8(src, ctrl);
+    if (!fl) {
+        const __m512i joined = _mm512_maskz_compress_epi8(_cvtu64_mask64(km), slots);
+        const int cnt = __builtin_popcountll(km);
+        if (last)
+            _mm512_mask_storeu_epi8(p, _cvtu64_mask64((1ULL << cnt) - 1), joined);
+        else
+            _mm512_storeu_si512((void *)p, joined);
+        return p + cnt;
+    }
+    unsigned char tmp[64] __attribute__((aligned(64)));
+    int64_t len[8];
+    _mm512_store_si512((void *)tmp, slots);
+    _mm512_storeu_si512((void *)len, lens);
+    for (int j = 0; j < cnt_lanes; j++) {
+        if (fl >> (lo + j) & 1) {
+            const size_t l = gp_fmt_g(p, v[lo + j], 7);
+            if (l == 0)
+                return NULL;
+            p += l;
+        } else {
+            memcpy(p, tmp + 16 * j, 16);
+            p += len[lo + j];
+        }
+        *p++ = ',';
+    }
+    return p;
+}
+
+/** Up to eight numbers v[0..cnt) (cnt < 8 only for the last group). */
+__attribute__((target(AVX512_TARGET)))
+static ALWAYS_INLINE char *group8_avx512(char *p, const double *v, int cnt, int last)
+{
+    /* P10[j] for j = -6..9 (the index j + 6), S21 for k = -1..14 (k + 1) */
+    const double *p10 = P10 + (-6 - P10_MIN), *s21 = S21 + (-1 + 19);
+    const __mmask8 live = (__mmask8)((1u << cnt) - 1);
+    const __m512d x = last ? _mm512_maskz_loadu_pd(live, v) : _mm512_loadu_pd(v);
+    const __m512i bits = _mm512_castpd_si512(x);
+    const __m512i abits = _mm512_and_si512(bits, _mm512_set1_epi64(0x7fffffffffffffffLL));
+    const __m512d a = _mm512_castsi512_pd(abits);
+    const __mmask8 zero = _mm512_testn_epi64_mask(abits, abits);
+    /* b = q + 52 clamped to -20..27, e0 = floor(b * 78913 / 2^18) (as list_avx2) */
+    const __m512i b = _mm512_min_epi64(
+        _mm512_max_epi64(_mm512_sub_epi64(_mm512_srli_epi64(abits, 52), _mm512_set1_epi64(1023)),
+                         _mm512_set1_epi64(-20)),
+        _mm512_set1_epi64(27));
+    const __m512i e0 = _mm512_srai_epi64(_mm512_mul_epi32(b, _mm512_set1_epi64(78913)), 18);
+    const __m512d t10 = _mm512_permutex2var_pd(_mm512_loadu_pd(p10),
+                                               _mm512_add_epi64(e0, _mm512_set1_epi64(7)),
+                                               _mm512_loadu_pd(p10 + 8));
+    /* e += a >= 10^(e+1) */
+    __m512i e = _mm512_mask_add_epi64(e0, _mm512_cmp_pd_mask(a, t10, _CMP_GE_OQ), e0,
+                                      _mm512_set1_epi64(1));
+    __mmask8 flag = _mm512_cmpgt_epi64_mask(e, _mm512_set1_epi64(6)) |
+                    _mm512_cmplt_epi64_mask(e, _mm512_set1_epi64(-4));
+    /* k = 6 - e, e clamped to -5..7 for the read */
+    const __m512i kidx = _mm512_sub_epi64(
+        _mm512_set1_epi64(7),
+        _mm512_min_epi64(_mm512_max_epi64(e, _mm512_set1_epi64(-5)), _mm512_set1_epi64(7)));
+    const __m512d s = _mm512_permutex2var_pd(_mm512_loadu_pd(s21), kidx, _mm512_loadu_pd(s21 + 8));
+    /* u = (int64) (a 10^k 2^21), < 2^45 on the common lanes */
+    const __m512i u = _mm512_cvttpd_epi64(_mm512_mul_pd(a, s));
+    const __m512i t = _mm512_and_si512(_mm512_sub_epi64(u, _mm512_set1_epi64((long long)(HALF21 - 1))),
+                                       _mm512_set1_epi64((long long)(2 * HALF21 - 1)));
+    flag |= _mm512_cmplt_epu64_mask(t, _mm512_set1_epi64(2)); /* the tie window */
+    __m512i nn = _mm512_srli_epi64(_mm512_add_epi64(u, _mm512_set1_epi64((long long)HALF21)), 21);
+    flag |= _mm512_cmpeq_epi64_mask(nn, _mm512_set1_epi64(10000000)); /* 9.9999996 */
+    /* zero: digit word 0, e = 0 ("0", "-0"), never flagged */
+    flag &= (__mmask8)~zero;
+    nn = _mm512_maskz_mov_epi64((__mmask8)~zero, nn);
+    e = _mm512_maskz_mov_epi64((__mmask8)~zero, e);
+    if (last)
+        flag &= live;
+    /* the 8 digits of nn * 10 (digits8, lane by lane) */
+    const __m512i m = _mm512_mul_epu32(nn, _mm512_set1_epi64(10));
+    const __m512i hi = _mm512_srli_epi64(_mm512_mul_epu32(m, _mm512_set1_epi64(109951163)), 40);
+    const __m512i lo = _mm512_sub_epi64(m, _mm512_mul_epu32(hi, _mm512_set1_epi64(10000)));
+    const __m512i w4 = _mm512_or_si512(hi, _mm512_slli_epi64(lo, 32));
+    const __m512i q4 = _mm512_and_si512(
+        _mm512_srli_epi32(_mm512_mullo_epi32(w4, _mm512_set1_epi32(5243)), 19),
+        _mm512_set1_epi32(0x7f));
+    const __m512i w2 = _mm512_or_si512(
+        q4, _mm512_slli_epi32(_mm512_sub_epi32(w4, _mm512_mullo_epi32(q4, _mm512_set1_epi32(100))),
+                              16));
+    const __m512i q2 = _mm512_and_si512(
+        _mm512_srli_epi16(_mm512_mullo_epi16(w2, _mm512_set1_epi16(103)), 10),
+        _mm512_set1_epi16(0x000f));
+    const __m512i w = _mm512_or_si512(
+        q2, _mm512_slli_epi16(_mm512_sub_epi16(w2, _mm512_mullo_epi16(q2, _mm512_set1_epi16(10))),
+                              8));
+    /* length: sign + (e >= 0: nd > e + 1 ? nd + 1 : e + 1; e < 0: 1 - e + nd),
+     * nd = 8 - (leading zero bits of w) / 8 (0 for zero) */
+    const __m512i nd = _mm512_sub_epi64(_mm512_set1_epi64(8),
+                                        _mm512_srli_epi64(_mm512_lzcnt_epi64(w), 3));
+    const __m512i ip = _mm512_add_epi64(e, _mm512_set1_epi64(1));
+    const __m512i sign = _mm512_srli_epi64(bits, 63);
+    __m512i len = _mm512_mask_add_epi64(ip, _mm512_cmpgt_epi64_mask(nd, ip), nd,
+                                        _mm512_set1_epi64(1));
+    len = _mm512_mask_add_epi64(len, _mm512_cmplt_epi64_mask(e, _mm512_setzero_si512()),
+                                _mm512_sub_epi64(_mm512_set1_epi64(1), e), nd);
+    len = _mm512_add_epi64(len, sign);
+    /* the control rows (e + 4) + 11 sign, e clamped for flagged lanes */
+    int64_t row[8];
+    _mm512_storeu_si512((void *)row,
+                        _mm512_add_epi64(_mm512_mullo_epi64(sign, _mm512_set1_epi64(11)),
+                                         _mm512_min_epi64(_mm512_max_epi64(
+                                             _mm512_add_epi64(e, _mm512_set1_epi64(4)),
+                                             _mm512_setzero_si512()), _mm512_set1_epi64(10))));
+    /* each 16-byte slot's source: its digit bytes, then '.', '0', '-', ',' */
+    const __m512i wc = _mm512_or_si512(w, _mm512_set1_epi8('0'));
+    const __m512i tail = _mm512_set1_epi64((long long)('.' | '0' << 8 | '-' << 16 | ',' << 24));
+    const __m512i src0 = _mm512_permutex2var_epi64(wc, _mm512_setr_epi64(0, 8, 1, 8, 2, 8, 3, 8), tail);
+    const __m512i src1 = _mm512_permutex2var_epi64(wc, _mm512_setr_epi64(4, 8, 5, 8, 6, 8, 7, 8), tail);
+    /* the byte mask of each slot: [0, len) and the comma at 15; 16 bits a
+     * lane, so lanes 0..3 are the low 64 bits, 4..7 the high */
+    const __m512i one = _mm512_set1_epi64(1);
+    const __m512i m16 = _mm512_maskz_or_epi64(
+        live, _mm512_sub_epi64(_mm512_sllv_epi64(one, len), one), _mm512_set1_epi64(0x8000));
+    const __m128i w16 = _mm512_cvtepi64_epi16(m16);
+    const unsigned fl = flag;
+    p = put4_avx512(p, v, src0, row, len, (uint64_t)_mm_cvtsi128_si64(w16), fl & 0x0F, 0,
+                    cnt < 4 ? cnt : 4, last);
+    if (p == NULL || cnt <= 4)
+        return p;
+    return put4_avx512(p, v, src1, row, len, (uint64_t)_mm_extract_epi64(w16, 1), fl & 0xF0, 4,
+                       cnt - 4, last);
+}
+
+__attribute__((target(AVX512_TARGET)))
+static size_t list_avx512(char *buf, const double *v, size_t n)
+{
+    char *p = buf;
+    *p = '\0';
+    size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+        p = group8_avx512(p, v + i, 8, 0);
+        if (p == NULL) {
+            buf[0] = '\0';
+            return 0;
+        }
+    }
+    if (i < n) {
+        p = group8_avx512(p, v + i, (int)(n - i), 1);
+        if (p == NULL) {
+            buf[0] = '\0';
+            return 0;
+        }
+    }
+    if (n == 0)
+        return 0;
+    *--p = '\0'; /* the last comma out */
+    return (size_t)(p - buf);
+}
 #endif
+
+/* ---- which path: the widest the CPU runs, at 7 digits ----
+ *
+ * GP_NUMFMT_PATH_* and the two entry points below are internal (declared
+ * here and in tests/api/test_numfmt.c, not in gp_numfmt.h): the tests run
+ * every path the CPU has against gp_fmt_g, whatever the dispatch picks.
+ * Under valgrind, whose CPUID hides AVX-512, the dispatch picks AVX2. */
+enum { GP_NUMFMT_PATH_SCALAR = 0, GP_NUMFMT_PATH_AVX2 = 1, GP_NUMFMT_PATH_AVX512 = 2 };
+int gp_fmt_g_list_path_supported(int path);
+size_t gp_fmt_g_list_path(char *buf, const double *v, size_t n, int digits, int path);
+
+/** 1 if this CPU runs `path` (GP_NUMFMT_PATH_*), 0 if not. */
+int gp_fmt_g_list_path_supported(int path)
+{
+    switch (path) {
+    case GP_NUMFMT_PATH_SCALAR: return 1;
+#ifdef GP_NUMFMT_AVX2
+    case GP_NUMFMT_PATH_AVX2: return __builtin_cpu_supports("avx2");
+    case GP_NUMFMT_PATH_AVX512:
+        return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+               __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512cd") &&
+               __builtin_cpu_supports("avx512vbmi2") && __builtin_cpu_supports("popcnt");
+#endif
+    default: return 0;
+    }
+}
+
+/** gp_fmt_g_list by the given path (one the CPU runs: the caller asks
+ *  gp_fmt_g_list_path_supported first); the vector paths at 7 digits only,
+ *  other precisions take the scalar loop as gp_fmt_g_list does. */
+size_t gp_fmt_g_list_path(char *buf, const double *v, size_t n, int digits, int path)
+{
+#ifdef GP_NUMFMT_AVX2
+    if (digits == 7 && path == GP_NUMFMT_PATH_AVX512)
+        return list_avx512(buf, v, n);
+    if (digits == 7 && path == GP_NUMFMT_PATH_AVX2)
+        return list_avx2(buf, v, n);
+#else
+    (void)path;
+#endif
+    return list_scalar(buf, v, n, digits);
+}
+
+/** The path gp_fmt_g_list takes at this precision on this CPU. */
+static int list_path(int digits)
+{
+    if (digits != 7)
+        return GP_NUMFMT_PATH_SCALAR;
+    if (gp_fmt_g_list_path_supported(GP_NUMFMT_PATH_AVX512))
+        return GP_NUMFMT_PATH_AVX512;
+    if (gp_fmt_g_list_path_supported(GP_NUMFMT_PATH_AVX2))
+        return GP_NUMFMT_PATH_AVX2;
+    return GP_NUMFMT_PATH_SCALAR;
+}
 
 int gp_fmt_g_list_vectorised(int digits)
 {
-#ifdef GP_NUMFMT_AVX2
-    return digits == 7 && __builtin_cpu_supports("avx2");
-#else
-    (void)digits;
-    return 0;
-#endif
+    return list_path(digits) != GP_NUMFMT_PATH_SCALAR;
 }
 
 size_t gp_fmt_g_list(char *buf, const double *v, size_t n, int digits)
 {
-#ifdef GP_NUMFMT_AVX2
-    if (gp_fmt_g_list_vectorised(digits))
-        return list_avx2(buf, v, n);
-#endif
-    return list_scalar(buf, v, n, digits);
+    return gp_fmt_g_list_path(buf, v, n, digits, list_path(digits));
 }

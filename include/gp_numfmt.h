@@ -38,9 +38,11 @@ size_t gp_fmt_g(char *buf, double v, int digits);
  * n * (GP_FMT_G_MAX + 1) + 1 bytes; return the length. A NaN or infinite
  * value anywhere: return 0 with buf "" (a JSON array cannot hold it); n = 0
  * also returns 0. The bytes are exactly those of n gp_fmt_g calls joined by
- * commas: at 7 digits on a CPU with AVX2 the common case (a normal double
- * with decimal exponent -4..6, not near a rounding tie) is decided four
- * numbers at a time by the same operations, the rest by gp_fmt_g itself.
+ * commas: at 7 digits on a CPU with AVX-512 (F, BW, DQ, CD, VBMI2) the
+ * common case (zero, or a normal double with decimal exponent -4..6, not
+ * near a rounding tie) is decided eight numbers at a time by the same
+ * operations, on one with AVX2 four at a time (zero there by gp_fmt_g), the
+ * rest by gp_fmt_g itself.
  */
 size_t gp_fmt_g_list(char *buf, const double *v, size_t n, int digits);
 

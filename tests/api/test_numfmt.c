@@ -26,6 +26,7 @@
  *        (subnormals included), decimals as people type them, and the
  *        inputs' own ranges; '.' whatever the locale.
  */
+#define _DEFAULT_SOURCE /* MAP_ANONYMOUS, for the guard page behind a list's buffer */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -38,9 +39,19 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "gp_numfmt.h"
+
+/* gp_fmt_g_list's paths, internal to api/numfmt.c (declared there the same
+ * way): every path this CPU runs is held to gp_fmt_g, not only the one the
+ * dispatch picks. */
+enum { GP_NUMFMT_PATH_SCALAR = 0, GP_NUMFMT_PATH_AVX2 = 1, GP_NUMFMT_PATH_AVX512 = 2 };
+int gp_fmt_g_list_path_supported(int path);
+size_t gp_fmt_g_list_path(char *buf, const double *v, size_t n, int digits, int path);
+static const char *const PATH_NAME[3] = {"scalar", "AVX2", "AVX-512"};
 
 /* Calls of snprintf by anything linked in (gp_fmt_g's fallback among them):
  * this definition replaces libc's for the whole program and forwards to
@@ -561,10 +572,52 @@ static double now_s(void)
     return (double)t.tv_sec + (double)t.tv_nsec * 1e-9;
 }
 
+/** ns per number of gp_fmt_g_list by `path` over v[0..n) in the render's
+ *  blocks of 101 (one series), best of 5 passes (the machine is shared). */
+static double list_ns(const double *v, size_t n, int path, size_t *sink)
+{
+    char *list = malloc(101 * (GP_FMT_G_MAX + 1) + 1);
+    assert_non_null(list);
+    double best = 1e9;
+    for (int pass = 0; pass < 5; pass++) {
+        const double t0 = now_s();
+        for (size_t i = 0; i + 101 <= n; i += 101)
+            *sink += gp_fmt_g_list_path(list, v + i, 101, 7, path);
+        const double ns = (now_s() - t0) / (double)(n / 101 * 101) * 1e9;
+        best = ns < best ? ns : best;
+    }
+    free(list);
+    return best;
+}
+
+/** Values shaped like a response's series (tests/api/test_numfmt.c's
+ *  stand-in for the 5,656 numbers of a default prediction): per block of 101
+ *  one quantity, a smooth curve with noise in its range: joint angles
+ *  -20..70 deg, moments -1..2 N m/kg, GRF 0..1.2 BW with a quarter of the
+ *  samples exactly 0.0 (the swing phase; every eighth of those -0.0). */
+static void realistic_values(double *v, size_t n)
+{
+    for (size_t i0 = 0; i0 < n; i0 += 101) {
+        const int kind = (int)(rnd() % 3);
+        const double ph = rnd_unit() * 6.283185307179586;
+        for (size_t j = 0; j < 101 && i0 + j < n; j++) {
+            const double t = (double)j / 100.0 * 6.283185307179586, r = rnd_unit() - 0.5;
+            double x;
+            if (kind == 0)
+                x = 25.0 + 45.0 * sin(t + ph) + r;
+            else if (kind == 1)
+                x = 0.5 + 1.5 * sin(2.0 * t + ph) + 0.01 * r;
+            else
+                x = j >= 75 ? (rnd() % 8 ? 0.0 : -0.0) : 0.6 + 0.6 * sin(2.0 * t) + 0.001 * r;
+            v[i0 + j] = x;
+        }
+    }
+}
+
 static void test_speed(void **state)
 {
     (void)state;
-    enum { N = 200000 };
+    enum { N = 202000 };
     double *v = malloc(N * sizeof *v);
     assert_non_null(v);
     for (int i = 0; i < N; i++)
@@ -578,18 +631,27 @@ static void test_speed(void **state)
     for (int i = 0; i < N; i++)
         sink += gp_fmt_g(buf, v[i], 7);
     double t2 = now_s();
-    char *list = malloc(101 * (GP_FMT_G_MAX + 1) + 1);
-    assert_non_null(list);
-    for (int i = 0; i + 101 <= N; i += 101) /* in the series' blocks of 101 */
-        sink += gp_fmt_g_list(list, v + i, 101, 7);
-    double t3 = now_s();
-    fprintf(stderr,
-            "(speed, 7 digits: snprintf %.0f ns, gp_fmt_g %.0f ns, gp_fmt_g_list (%s) %.0f ns "
-            "per number; %zu)\n",
+    fprintf(stderr, "(speed, 7 digits, ns per number: snprintf %.1f, gp_fmt_g %.1f; "
+                    "gp_fmt_g_list picks %s)\n",
             (t1 - t0) / N * 1e9, (t2 - t1) / N * 1e9,
-            gp_fmt_g_list_vectorised(7) ? "AVX2" : "scalar", (t3 - t2) / (N / 101 * 101) * 1e9,
-            sink);
-    free(list);
+            gp_fmt_g_list_vectorised(7)
+                ? (gp_fmt_g_list_path_supported(GP_NUMFMT_PATH_AVX512) ? "AVX-512" : "AVX2")
+                : "scalar");
+    double *real = malloc(N * sizeof *real);
+    assert_non_null(real);
+    realistic_values(real, N);
+    for (int path = 0; path < 3; path++) {
+        if (!gp_fmt_g_list_path_supported(path)) {
+            fprintf(stderr, "(speed, gp_fmt_g_list %s: skipped, not on this CPU)\n",
+                    PATH_NAME[path]);
+            continue;
+        }
+        const double r = list_ns(v, N, path, &sink), s = list_ns(real, N, path, &sink);
+        fprintf(stderr, "(speed, gp_fmt_g_list %s: %.1f ns per number on random 1e-2..1e4, "
+                        "%.1f on response-shaped values)\n", PATH_NAME[path], r, s);
+    }
+    fprintf(stderr, "(%zu)\n", sink);
+    free(real);
     free(v);
 }
 
@@ -633,12 +695,37 @@ static double list_value(void)
     }
 }
 
-/** gp_fmt_g_list against the same values through gp_fmt_g, joined by ','. */
-static int list_matches(const double *v, size_t n, int digits)
+/** A buffer of exactly `size` bytes whose end is followed by a page that
+ *  cannot be read or written: a store past the contract's size faults. */
+typedef struct {
+    char *map, *buf;
+    size_t map_size;
+} guarded;
+
+static guarded guarded_alloc(size_t size)
 {
-    char *got = malloc(n * (GP_FMT_G_MAX + 1) + 1), *want = malloc(n * (GP_FMT_G_MAX + 1) + 1);
-    assert_non_null(got);
+    const size_t page = (size_t)sysconf(_SC_PAGESIZE);
+    const size_t body = (size + page - 1) / page * page;
+    guarded g;
+    g.map_size = body + page;
+    g.map = mmap(NULL, g.map_size, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    assert_true(g.map != MAP_FAILED);
+    assert_int_equal(mprotect(g.map + body, page, PROT_NONE), 0);
+    g.buf = g.map + body - size;
+    return g;
+}
+
+static void guarded_free(guarded g) { munmap(g.map, g.map_size); }
+
+/** The list by `path` (-1: gp_fmt_g_list itself) against the same values
+ *  through gp_fmt_g, joined by ','; the output buffer is exactly the
+ *  contract's n * (GP_FMT_G_MAX + 1) + 1 bytes, a guard page behind it. */
+static int list_matches_path(const double *v, size_t n, int digits, int path)
+{
+    const size_t size = n * (GP_FMT_G_MAX + 1) + 1;
+    char *want = malloc(size);
     assert_non_null(want);
+    guarded g = guarded_alloc(size);
     size_t w = 0;
     for (size_t i = 0; i < n; i++) {
         if (i)
@@ -646,40 +733,81 @@ static int list_matches(const double *v, size_t n, int digits)
         w += gp_fmt_g(want + w, v[i], digits);
     }
     want[w] = '\0';
-    memset(got, 'X', n * (GP_FMT_G_MAX + 1) + 1);
-    const size_t len = gp_fmt_g_list(got, v, n, digits);
-    const int ok = len == w && strcmp(got, want) == 0;
+    memset(g.buf, 'X', size);
+    const size_t len = path < 0 ? gp_fmt_g_list(g.buf, v, n, digits)
+                                : gp_fmt_g_list_path(g.buf, v, n, digits, path);
+    const int ok = len == w && strcmp(g.buf, want) == 0;
     if (!ok && mismatches++ < 5)
-        fprintf(stderr, "list mismatch (%zu values, %d digits):\n want %s\n got  %s\n", n,
-                digits, want, got);
-    free(got);
+        fprintf(stderr, "list mismatch (%s, %zu values, %d digits):\n want %s\n got  %s (len %zu)\n",
+                path < 0 ? "gp_fmt_g_list" : PATH_NAME[path], n, digits, want, g.buf, len);
+    guarded_free(g);
     free(want);
     return ok;
 }
 
-/** The list gives gp_fmt_g's bytes for every value, on every length (the
- *  vectorised path takes four at a time: lengths 0..13 cover each tail),
- *  at the series' 7 digits (the vectorised path where the CPU has AVX2) and
- *  at others (the scalar loop); each exponent of the fixed forms placed. */
-static void test_list(void **state)
+static int list_matches(const double *v, size_t n, int digits)
 {
-    (void)state;
+    return list_matches_path(v, n, digits, -1);
+}
+
+/** A value from near the edges: an exponent boundary (10^e, its neighbours,
+ *  and 9.9999996 10^(e-1), which rounds up into it) at e = -6..8, a zero. */
+static double boundary_value(void)
+{
+    const double sign = rnd() & 1 ? -1.0 : 1.0;
+    char t[32];
+    snprintf(t, sizeof t, "1e%d", (int)(rnd() % 15) - 6);
+    const double pw = strtod(t, NULL);
+    switch (rnd() % 6) {
+    case 0: return sign * pw;
+    case 1: return sign * nextafter(pw, 0.0);
+    case 2: return sign * nextafter(pw, (double)INFINITY);
+    case 3: return sign * pw * 0.99999996;
+    case 4: return sign * pw * 0.99999994;
+    default: return rnd() & 1 ? 0.0 : -0.0;
+    }
+}
+
+/** One path against gp_fmt_g on: every length 0..17 (each tail n mod 8,
+ *  each half of a group of 8) and random ones up to 64, of mixed values
+ *  (list_value), of arrays that are mostly 0.0 and -0.0, of exponent
+ *  boundaries; every form row (each exponent -4..6, each sign, 1..8
+ *  digits without trailing zeros); at 7 digits and, for the scalar path,
+ *  at others. */
+static void check_list_path(int path)
+{
     mismatches = 0;
-    fprintf(stderr, "(gp_fmt_g_list at 7 digits: %s path)\n",
-            gp_fmt_g_list_vectorised(7) ? "the AVX2" : "the scalar");
     double v[64];
-    for (int round = 0; round < 40000; round++) {
-        const size_t n = round < 14 ? (size_t)round : 1 + rnd() % 64;
-        for (size_t i = 0; i < n; i++)
-            v[i] = list_value();
-        list_matches(v, n, 7);
+    for (int round = 0; round < 30000; round++) {
+        const size_t n = round < 18 * 8 ? (size_t)(round % 18) : 1 + rnd() % 64;
+        const int kind = round % 3;
+        for (size_t i = 0; i < n; i++) {
+            if (kind == 0)
+                v[i] = list_value();
+            else if (kind == 1) /* 3/4 zeros, the rest ordinary */
+                v[i] = rnd() % 4 ? (rnd() & 1 ? 0.0 : -0.0)
+                                 : (rnd() & 1 ? -1.0 : 1.0) * 100.0 * rnd_unit();
+            else
+                v[i] = boundary_value();
+        }
+        list_matches_path(v, n, 7, path);
         if (round % 8 == 0)
-            list_matches(v, n, 1 + (int)(rnd() % 9));
+            list_matches_path(v, n, 1 + (int)(rnd() % 9), path);
+    }
+    /* all zeros, all -0.0, at every length */
+    for (size_t n = 0; n <= 17; n++) {
+        for (size_t i = 0; i < n; i++)
+            v[i] = i & 1 ? -0.0 : 0.0;
+        list_matches_path(v, n, 7, path);
+        for (size_t i = 0; i < n; i++)
+            v[i] = -0.0;
+        list_matches_path(v, n, 7, path);
     }
     /* every decimal exponent of the fixed forms, both signs, 1..8 digits
-     * without trailing zeros, in one list */
-    double f[2 * 11 * 8];
-    size_t m = 0;
+     * without trailing zeros, in one list, and shifted by 1..7 so that
+     * each lands in every lane */
+    double f[7 + 2 * 11 * 8];
+    size_t m = 7;
     for (int e = -4; e <= 6; e++)
         for (int nd = 1; nd <= 8; nd++) {
             const double x = 1.2345678 * pow(10.0, e);
@@ -688,7 +816,86 @@ static void test_list(void **state)
             f[m++] = strtod(t, NULL);
             f[m++] = -strtod(t, NULL);
         }
-    list_matches(f, m, 7);
+    for (size_t s = 0; s < 8; s++) {
+        for (size_t i = 0; i < 7; i++)
+            f[i] = 0.5;
+        list_matches_path(f + 7 - s, m - 7 + s, 7, path);
+    }
+    assert_int_equal(mismatches, 0);
+}
+
+/** A NaN or an infinity anywhere voids the list: 0 and "" (every position
+ *  of every length 1..17, by `path`). */
+static void check_list_non_finite(int path)
+{
+    double v[17];
+    for (size_t i = 0; i < 17; i++)
+        v[i] = (double)i + 0.5 - (i % 3 == 0 ? 0.5 + (double)i : 0.0); /* zeros among them */
+    guarded g = guarded_alloc(17 * (GP_FMT_G_MAX + 1) + 1);
+    const double bad[3] = {NAN, INFINITY, -INFINITY};
+    for (size_t n = 1; n <= 17; n++)
+        for (size_t at = 0; at < n; at++)
+            for (int b = 0; b < 3; b++) {
+                double w[17];
+                memcpy(w, v, sizeof w);
+                w[at] = bad[b];
+                memset(g.buf, 'X', 17 * (GP_FMT_G_MAX + 1) + 1);
+                assert_int_equal(gp_fmt_g_list_path(g.buf, w, n, 7, path), 0);
+                assert_string_equal(g.buf, "");
+            }
+    assert_int_equal(gp_fmt_g_list_path(g.buf, v, 0, 7, path), 0);
+    assert_string_equal(g.buf, "");
+    guarded_free(g);
+}
+
+static void run_path(int path)
+{
+    if (!gp_fmt_g_list_path_supported(path)) {
+        fprintf(stderr, "(gp_fmt_g_list %s path: not on this CPU, skipped)\n", PATH_NAME[path]);
+        skip();
+    }
+    fprintf(stderr, "(gp_fmt_g_list %s path)\n", PATH_NAME[path]);
+    check_list_path(path);
+    check_list_non_finite(path);
+}
+
+static void test_list_path_scalar(void **state)
+{
+    (void)state;
+    run_path(GP_NUMFMT_PATH_SCALAR);
+}
+
+static void test_list_path_avx2(void **state)
+{
+    (void)state;
+    run_path(GP_NUMFMT_PATH_AVX2);
+}
+
+static void test_list_path_avx512(void **state)
+{
+    (void)state;
+    run_path(GP_NUMFMT_PATH_AVX512);
+}
+
+/** gp_fmt_g_list itself (the dispatch's path) gives gp_fmt_g's bytes for
+ *  every value, on every length, at the series' 7 digits and at others. */
+static void test_list(void **state)
+{
+    (void)state;
+    mismatches = 0;
+    fprintf(stderr, "(gp_fmt_g_list at 7 digits picks the %s path)\n",
+            gp_fmt_g_list_vectorised(7)
+                ? (gp_fmt_g_list_path_supported(GP_NUMFMT_PATH_AVX512) ? "AVX-512" : "AVX2")
+                : "scalar");
+    double v[64];
+    for (int round = 0; round < 20000; round++) {
+        const size_t n = round < 18 ? (size_t)round : 1 + rnd() % 64;
+        for (size_t i = 0; i < n; i++)
+            v[i] = list_value();
+        list_matches(v, n, 7);
+        if (round % 8 == 0)
+            list_matches(v, n, 1 + (int)(rnd() % 9));
+    }
     assert_int_equal(mismatches, 0);
 }
 
@@ -726,6 +933,8 @@ int main(void)
         cmocka_unit_test(test_speed),       cmocka_unit_test(test_shortest_edges),
         cmocka_unit_test(test_shortest_round_trip),
         cmocka_unit_test(test_list),        cmocka_unit_test(test_list_non_finite),
+        cmocka_unit_test(test_list_path_scalar), cmocka_unit_test(test_list_path_avx2),
+        cmocka_unit_test(test_list_path_avx512),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
