@@ -717,6 +717,30 @@ static const unsigned char FORM512[22][16] __attribute__((aligned(16))) = {
     {0x0a, 0x00, 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x08, 0x07, 0x80, 0x80, 0x80, 0x80, 0x80, 0x0b}, /* e = 6, '-' */
 };
 
+/** The slot-by-slot route for four slots (lanes lo..lo+3 of the eight,
+ *  cnt_lanes of them live) with a lane in fl to hand to gp_fmt_g: out of
+ *  line and cold, so that the common path's loop keeps its constants in
+ *  registers (a call clobbers every vector register). */
+__attribute__((noinline, cold)) static char *put4_slow(char *p, const double *v,
+                                                       const unsigned char *slots,
+                                                       const int64_t *len, unsigned fl, int lo,
+                                                       int cnt_lanes)
+{
+    for (int j = 0; j < cnt_lanes; j++) {
+        if (fl >> (lo + j) & 1) {
+            const size_t l = gp_fmt_g(p, v[lo + j], 7);
+            if (l == 0)
+                return NULL;
+            p += l;
+        } else {
+            memcpy(p, slots + 16 * j, 16);
+            p += len[lo + j];
+        }
+        *p++ = ',';
+    }
+    return p;
+}
+
 /** Four slots (lanes lo..lo+3 of the eight) written at p, the comma after
  *  each; returns the new end, NULL if a lane is NaN or infinite. */
 __attribute__((target(AVX512_TARGET)))
@@ -731,32 +755,20 @@ static ALWAYS_INLINE char *put4_avx512(char *p, const double *v, __m512i src, co
     ctrl = _mm512_inserti32x4(ctrl, _mm_load_si128((const __m128i *)(const void *)f2), 2);
     ctrl = _mm512_inserti32x4(ctrl, _mm_load_si128((const __m128i *)(const void *)f3), 3);
     const __m512i slots = _mm512_shuffle_epi8(src, ctrl);
-    if (!fl) {
-        const __m512i joined = _mm512_maskz_compress_epi8(_cvtu64_mask64(km), slots);
-        const int cnt = __builtin_popcountll(km);
-        if (last)
-            _mm512_mask_storeu_epi8(p, _cvtu64_mask64((1ULL << cnt) - 1), joined);
-        else
-            _mm512_storeu_si512((void *)p, joined);
-        return p + cnt;
+    if (__builtin_expect(fl != 0, 0)) {
+        unsigned char tmp[64] __attribute__((aligned(64)));
+        int64_t len[8];
+        _mm512_store_si512((void *)tmp, slots);
+        _mm512_storeu_si512((void *)len, lens);
+        return put4_slow(p, v, tmp, len, fl, lo, cnt_lanes);
     }
-    unsigned char tmp[64] __attribute__((aligned(64)));
-    int64_t len[8];
-    _mm512_store_si512((void *)tmp, slots);
-    _mm512_storeu_si512((void *)len, lens);
-    for (int j = 0; j < cnt_lanes; j++) {
-        if (fl >> (lo + j) & 1) {
-            const size_t l = gp_fmt_g(p, v[lo + j], 7);
-            if (l == 0)
-                return NULL;
-            p += l;
-        } else {
-            memcpy(p, tmp + 16 * j, 16);
-            p += len[lo + j];
-        }
-        *p++ = ',';
-    }
-    return p;
+    const __m512i joined = _mm512_maskz_compress_epi8(_cvtu64_mask64(km), slots);
+    const int cnt = __builtin_popcountll(km);
+    if (last)
+        _mm512_mask_storeu_epi8(p, _cvtu64_mask64((1ULL << cnt) - 1), joined);
+    else
+        _mm512_storeu_si512((void *)p, joined);
+    return p + cnt;
 }
 
 /** Up to eight numbers v[0..cnt) (cnt < 8 only for the last group). */
