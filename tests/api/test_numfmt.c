@@ -637,20 +637,28 @@ static void test_speed(void **state)
             gp_fmt_g_list_vectorised(7)
                 ? (gp_fmt_g_list_path_supported(GP_NUMFMT_PATH_AVX512) ? "AVX-512" : "AVX2")
                 : "scalar");
-    double *real = malloc(N * sizeof *real);
+    double *real = malloc(N * sizeof *real), *scat = malloc(N * sizeof *scat);
     assert_non_null(real);
+    assert_non_null(scat);
     realistic_values(real, N);
+    /* the same with a quarter of the values 0.0 at random places, not in
+     * runs: a group of 8 without a zero is then rare (0.75^8 = 10 %) */
+    for (int i = 0; i < N; i++)
+        scat[i] = rnd() % 4 ? real[i] : 0.0;
     for (int path = 0; path < 3; path++) {
         if (!gp_fmt_g_list_path_supported(path)) {
             fprintf(stderr, "(speed, gp_fmt_g_list %s: skipped, not on this CPU)\n",
                     PATH_NAME[path]);
             continue;
         }
-        const double r = list_ns(v, N, path, &sink), s = list_ns(real, N, path, &sink);
+        const double r = list_ns(v, N, path, &sink), s = list_ns(real, N, path, &sink),
+                     z = list_ns(scat, N, path, &sink);
         fprintf(stderr, "(speed, gp_fmt_g_list %s: %.1f ns per number on random 1e-2..1e4, "
-                        "%.1f on response-shaped values)\n", PATH_NAME[path], r, s);
+                        "%.1f on response-shaped values, %.1f with 25 %% zeros scattered)\n",
+                PATH_NAME[path], r, s, z);
     }
     fprintf(stderr, "(%zu)\n", sink);
+    free(scat);
     free(real);
     free(v);
 }
