@@ -899,13 +899,9 @@ static size_t list_avx512(char *buf, const double *v, size_t n)
 
 /* ---- which path: the widest the CPU runs, at 7 digits ----
  *
- * GP_NUMFMT_PATH_* and the two entry points below are internal (declared
- * here and in tests/api/test_numfmt.c, not in gp_numfmt.h): the tests run
- * every path the CPU has against gp_fmt_g, whatever the dispatch picks.
- * Under valgrind, whose CPUID hides AVX-512, the dispatch picks AVX2. */
-enum { GP_NUMFMT_PATH_SCALAR = 0, GP_NUMFMT_PATH_AVX2 = 1, GP_NUMFMT_PATH_AVX512 = 2 };
-int gp_fmt_g_list_path_supported(int path);
-size_t gp_fmt_g_list_path(char *buf, const double *v, size_t n, int digits, int path);
+ * GP_NUMFMT_PATH_* and the two entry points below (gp_numfmt.h) let the
+ * tests run every path the CPU has against gp_fmt_g, whatever the dispatch
+ * picks. Under valgrind, whose CPUID hides AVX-512, the dispatch picks AVX2. */
 
 /** 1 if this CPU runs `path` (GP_NUMFMT_PATH_*), 0 if not. */
 int gp_fmt_g_list_path_supported(int path)

@@ -50,6 +50,18 @@ size_t gp_fmt_g_list(char *buf, const double *v, size_t n, int digits);
  *  this CPU (for tests and benchmarks to say which path they measured). */
 int gp_fmt_g_list_vectorised(int digits);
 
+/** gp_fmt_g_list's ways through (for tests and benchmarks, which hold every
+ *  path the CPU runs to gp_fmt_g, not only the one the dispatch picks). */
+enum { GP_NUMFMT_PATH_SCALAR = 0, GP_NUMFMT_PATH_AVX2 = 1, GP_NUMFMT_PATH_AVX512 = 2 };
+
+/** 1 if this CPU runs `path` (GP_NUMFMT_PATH_*), 0 if not. */
+int gp_fmt_g_list_path_supported(int path);
+
+/** gp_fmt_g_list by the given path, one the CPU runs (ask
+ *  gp_fmt_g_list_path_supported first); the vector paths at 7 digits only,
+ *  other precisions take the scalar loop as gp_fmt_g_list does. */
+size_t gp_fmt_g_list_path(char *buf, const double *v, size_t n, int digits, int path);
+
 /**
  * Write v in the shortest of "%.15g", "%.16g" and "%.17g" that strtod reads
  * back as exactly v (so 0.89 is "0.89", 0.1 + 0.2 is "0.30000000000000004";

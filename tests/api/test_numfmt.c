@@ -45,12 +45,8 @@
 
 #include "gp_numfmt.h"
 
-/* gp_fmt_g_list's paths, internal to api/numfmt.c (declared there the same
- * way): every path this CPU runs is held to gp_fmt_g, not only the one the
- * dispatch picks. */
-enum { GP_NUMFMT_PATH_SCALAR = 0, GP_NUMFMT_PATH_AVX2 = 1, GP_NUMFMT_PATH_AVX512 = 2 };
-int gp_fmt_g_list_path_supported(int path);
-size_t gp_fmt_g_list_path(char *buf, const double *v, size_t n, int digits, int path);
+/* every path this CPU runs (gp_fmt_g_list_path) is held to gp_fmt_g, not
+ * only the one the dispatch picks */
 static const char *const PATH_NAME[3] = {"scalar", "AVX2", "AVX-512"};
 
 /* Calls of snprintf by anything linked in (gp_fmt_g's fallback among them):
