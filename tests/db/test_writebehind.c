@@ -36,14 +36,35 @@ typedef struct errors {
     char last[256];
 } errors;
 
+/* The writer thread calls this; the test thread polls `calls`. So `calls`
+ * is counted last: a poller that sees it also sees the message and the
+ * rows (seq_cst atomics order the plain write of `last` before it). */
 static void on_error(void *cls, const char *op, unsigned rows, const char *msg)
 {
     errors *e = cls;
     assert_string_equal(op, "put");
-    atomic_fetch_add(&e->calls, 1);
-    atomic_fetch_add(&e->rows, rows);
     snprintf(e->last, sizeof e->last, "%s", msg);
+    atomic_fetch_add(&e->rows, rows);
+    atomic_fetch_add(&e->calls, 1);
 }
+
+static long long mono_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (long long)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
+
+/* Poll every 2 ms until COND holds or 10 s have passed (the writer thread
+ * needs milliseconds; a loaded machine may not run it for a while, so the
+ * deadline is far above that, and a COND that never holds still fails the
+ * assertion that follows). */
+#define WAIT_UNTIL(cond)                                                                       \
+    do {                                                                                       \
+        const long long until_ = mono_ms() + 10000;                                            \
+        while (!(cond) && mono_ms() < until_)                                                  \
+            nanosleep(&(struct timespec){0, 2000000}, NULL);                                   \
+    } while (0)
 
 static gp_db *open_wb(const char *path, long long max_rows, size_t queue, int busy_ms,
                       errors *e)
@@ -234,9 +255,7 @@ static void test_locked_reports_and_stays_intact(void **state)
     errors e = {0};
     gp_db *db = open_wb(f->path, 0, 1 << 20, 200, &e);
     put(db, "before", "1");
-    /* wait until it is stored */
-    for (int i = 0; i < 500 && file_rows(f->path) < 1; i++)
-        nanosleep(&(struct timespec){0, 2000000}, NULL);
+    WAIT_UNTIL(file_rows(f->path) >= 1); /* stored by the writer thread */
     assert_int_equal(file_rows(f->path), 1);
 
     sqlite3 *locker;
@@ -244,15 +263,19 @@ static void test_locked_reports_and_stays_intact(void **state)
     take_write_lock(locker);
     put(db, "during", "2");
     assert_true(has(db, "during", "2")); /* queued: still served */
-    for (int i = 0; i < 1000 && atomic_load(&e.calls) == 0; i++)
-        nanosleep(&(struct timespec){0, 2000000}, NULL);
+    WAIT_UNTIL(atomic_load(&e.calls) != 0); /* after the writer's 200 ms busy timeout */
     assert_int_equal(atomic_load(&e.calls), 1);
     assert_int_equal(atomic_load(&e.rows), 1);
     assert_non_null(strstr(e.last, "lock"));
     assert_int_equal(sqlite3_exec(locker, "ROLLBACK", NULL, NULL, NULL), SQLITE_OK);
     sqlite3_close(locker);
 
-    assert_false(has(db, "during", NULL)); /* given up: a miss, not an error */
+    /* given up: a miss, not an error. The writer reports the batch before it
+     * takes it out of the queue, so the row is still served for a moment
+     * after on_error: wait for the miss (a row never given up stays a hit,
+     * and the assertion fails after the deadline). */
+    WAIT_UNTIL(!has(db, "during", NULL));
+    assert_false(has(db, "during", NULL));
     put(db, "after", "3");
     gp_db_close(db);
     assert_int_equal(file_rows(f->path), 2);
