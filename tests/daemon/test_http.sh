@@ -147,6 +147,16 @@ t_32_concurrent() {
     for p in $pids; do wait "$p"; done # not a bare wait: the daemon is a child too
     ok=$(cat "$T"/c.* | grep -c '^200$')
     rm -f "$T"/c.*
+    # the row is stored by the write-behind thread, after the answers may
+    # have gone out (each put is only queued before its answer): wait for it,
+    # 10 s at most (the write takes milliseconds), then count. A missing row
+    # still fails after the deadline; a second row (another key for the same
+    # inputs) is caught when the writer stored it in the same batch or before.
+    i=0
+    while [ $i -lt 200 ] && [ "$(rows)" -eq "$before" ]; do
+        sleep 0.05
+        i=$((i + 1))
+    done
     after=$(rows)
     [ "$ok" -eq 32 ] && [ $((after - before)) -eq 1 ] || { echo "ok=$ok rows $before -> $after"; return 1; }
 }
