@@ -172,17 +172,33 @@ t_restart_hits() {
 }
 t_locked_db_still_serves() {
     # Another process holds the write lock: the put fails after the busy
-    # timeout, the prediction is served, the failure counted.
-    ( printf "BEGIN IMMEDIATE;\nINSERT INTO cache (key, model_version, body, created_ms, last_used_ms) VALUES ('lock','x',x'00',0,0);\n"; sleep 3; printf 'ROLLBACK;\n' ) |
-        sqlite3 "$DB" &
+    # timeout (2 s), the prediction is served, the failure counted. The
+    # lock is held from when the sqlite3 shell has it (it touches $T/locked)
+    # until the daemon has logged the failed put (30 s at most), not for
+    # fixed times: 0.5 s to take it and 3 s in all left the 2 s put 0.5 s
+    # of margin on a loaded machine.
+    rm -f "$T/locked" "$T/release"
+    (
+        printf '.bail on\n.timeout 10000\nBEGIN IMMEDIATE;\n'
+        printf "INSERT INTO cache (key, model_version, body, created_ms, last_used_ms) VALUES ('lock','x',x'00',0,0);\n"
+        printf '.system touch %s\n' "$T/locked"
+        i=0
+        while [ $i -lt 600 ] && [ ! -e "$T/release" ]; do sleep 0.05; i=$((i + 1)); done
+        printf 'ROLLBACK;\n'
+    ) | sqlite3 "$DB" &
     lockpid=$!
-    sleep 0.5
+    i=0
+    while [ $i -lt 200 ] && [ ! -e "$T/locked" ]; do sleep 0.05; i=$((i + 1)); done
+    [ -e "$T/locked" ] || { echo "sqlite3 did not take the lock in 10 s"; touch "$T/release"; wait $lockpid; return 1; }
     http GET '/v1/predictions?leg_length_m=0.77&body_mass_kg=55&cadence_strides_per_s=1.1'
     st=$STATUS
+    i=0
+    while [ $i -lt 600 ] && ! grep -q 'event=cache_error op=put' "$LOG"; do sleep 0.05; i=$((i + 1)); done
+    touch "$T/release"
     wait $lockpid
     [ "$st" = 200 ] || { echo "status $st under a locked cache"; return 1; }
-    http GET /metrics && body_has '^gaitpredict_cache_errors_total [1-9]' &&
-        grep -q 'event=cache_error op=put' "$LOG"
+    grep -q 'event=cache_error op=put' "$LOG" || { echo "no failed put logged within 30 s"; return 1; }
+    http GET /metrics && body_has '^gaitpredict_cache_errors_total [1-9]'
 }
 t_model_version_misses() {
     stop_daemon || return 1
