@@ -112,6 +112,14 @@ t_422_missing_unknown_conflict() {
     http GET "/v1/predictions?$Q&variant=quantum" && status_is 422 && body_has '"field":"variant"'
 }
 t_metrics() {
+    # gaitpredict_cache_rows counts rows the write-behind thread has stored;
+    # nothing but time orders that before this read: wait for a row (10 s at
+    # most, it takes milliseconds; none by then still fails below)
+    i=0
+    while [ $i -lt 100 ] && ! { http GET /metrics && body_has '^gaitpredict_cache_rows [1-9]'; }; do
+        sleep 0.1
+        i=$((i + 1))
+    done
     http GET /metrics && status_is 200 || return 1
     body_has 'gaitpredict_requests_total{route="/v1/predictions",status="200"}' &&
         body_has 'gaitpredict_requests_total{route="/v1/predictions",status="422"}' &&
