@@ -59,11 +59,30 @@ wait_all_done() { # at most $1 s
     echo "after $1 s: $(store_sql jobs "SELECT status, count(*) FROM ren_jobs GROUP BY status")"
     return 1
 }
+# wait_done_logged: a worker stores a job's row as done before it logs
+# event=job_done (server/jobs.c: the row, the cache put, then the line), so
+# a poll of the rows can see the last job done before its line is written:
+# wait for every job's line (10 s at most, the gap is a cache put) before
+# the lines are counted; the counts that follow fail if one never comes.
+wait_done_logged() {
+    n=0
+    while [ $n -lt 100 ]; do
+        all=1
+        for id in $(cat "$T/ids"); do
+            cat "$LA" "$LB" | grep -q "event=job_done job=$id" || { all=0; break; }
+        done
+        [ $all = 1 ] && return 0
+        sleep 0.1
+        n=$((n + 1))
+    done
+    return 0
+}
 
 t_each_job_once() {
     start_two || return 1
     submit_to_a 1 || return 1
     wait_all_done 120 || return 1
+    wait_done_logged
     for id in $(cat "$T/ids"); do
         runs=$(cat "$LA" "$LB" | grep -c "event=job_started job=$id")
         [ "$runs" = 1 ] || { echo "job $id started $runs times"; return 1; }
@@ -106,6 +125,7 @@ t_kill9_running_job_taken_over() {
     done
     [ "$left" = 0 ] || { store_sql jobs "SELECT id, status, error FROM ren_jobs WHERE status <> 'done'"; return 1; }
     grep -q 'event=jobs_requeued count=1 reason=daemon_gone' "$LB" || { tail -5 "$LB"; return 1; }
+    wait_done_logged
     for id in $(cat "$T/ids"); do
         d=$(cat "$LA" "$LB" | grep -c "event=job_done job=$id")
         [ "$d" = 1 ] || { echo "job $id done $d times"; return 1; }
