@@ -362,11 +362,17 @@ t_header_cap() {
 }
 t_rate_limit() {
     stop_daemon || return 1
-    # 1 a second, bursts of 3: of 12 quick calls (even under ASan) most are refused
+    # 1 a second, bursts of 3: of 12 calls in a row at most 3 + 1 per
+    # second they took are answered, the rest refused. The bound comes from
+    # the measured time (it spans the daemon's first and last take): a
+    # loaded machine makes each call slower and earns the client more
+    # tokens, which a fixed "at least 5 refused" counted as a failure. A
+    # limiter that does not limit still fails unless the 12 calls took 9 s.
     start_daemon --rate-limit-per-s 1 --rate-limit-burst 3 || return 1
     n429=0
     n200=0
     i=0
+    t0=$(date +%s%N)
     while [ $i -lt 12 ]; do
         call "$P_TOK" GET "/v1/predictions?$Q"
         case $STATUS in
@@ -375,7 +381,11 @@ t_rate_limit() {
         esac
         i=$((i + 1))
     done
-    [ "$n429" -ge 5 ] && [ "$n200" -ge 3 ] && [ "${ra:-0}" -ge 1 ] || { echo "200: $n200 429: $n429 Retry-After: ${ra:-}"; return 1; }
+    t1=$(date +%s%N)
+    allowed=$((3 + (t1 - t0) / 1000000000))
+    [ "$n200" -ge 3 ] && [ "$n200" -le "$allowed" ] && [ $((n200 + n429)) -eq 12 ] &&
+        { [ "$n429" -eq 0 ] || [ "${ra:-0}" -ge 1 ]; } ||
+        { echo "200: $n200 (at most $allowed in $(((t1 - t0) / 1000000)) ms) 429: $n429 Retry-After: ${ra:-}"; return 1; }
     # another client (key) has its own bucket; health is never limited
     call "$R_TOK" GET "/v1/predictions?$Q" && status_is 200 || return 1
     i=0
