@@ -27,6 +27,7 @@
 Each mode prints one line per case and exits 0 only if all hold. Every
 socket has a timeout; nothing runs longer than ~30 s.
 """
+import select
 import socket
 import sys
 import time
@@ -193,21 +194,32 @@ def slowloris(port, n, head_s):
 def slow_uploads(port, n, upload_bytes, token, grace_s, total_s):
     head = ("POST /v1/comparisons HTTP/1.1\r\nHost: x\r\nContent-Type: text/csv\r\n"
             "Content-Length: %d\r\n\r\n" % upload_bytes).encode()
-    socks, refused = [], 0
+    socks = []
     for _ in range(n):
         s = connect(port)
         s.sendall(head + b"a")
         socks.append(s)
     t0 = time.monotonic()
-    time.sleep(0.3)
-    held = []
-    for s in socks:  # the ones answered at once (503: over this client's share)
-        s.settimeout(0.2)
-        try:
-            d = s.recv(4096)
-            refused += d.startswith(b"HTTP/1.1 503")
-        except OSError:
-            held.append(s)
+    # The uploads over this client's share are answered 503 at once, the
+    # others are held (no answer until the rate deadline closes them, with
+    # no 503). Wait for the answers, not a fixed 0.3 s: a loaded machine
+    # can take longer to answer all of them. Done as soon as all but the 2
+    # a client may hold are answered, else at GRACE_S (the held ones are
+    # closed then, and a held upload is never answered 503, so the wait
+    # cannot turn one into a refusal); the counts below still fail if the
+    # daemon holds more or fewer.
+    answered = {}
+    while len(answered) < n - 2 and time.monotonic() < t0 + grace_s:
+        ready, _, _ = select.select([s for s in socks if s not in answered], [], [], 0.05)
+        for s in ready:
+            try:
+                answered[s] = s.recv(4096)
+            except OSError:
+                answered[s] = b""
+    held = [s for s in socks if s not in answered]
+    for s in held:
+        s.settimeout(3.0)
+    refused = sum(d.startswith(b"HTTP/1.1 503") for d in answered.values())
     body = '{"leg_length_cm":89,"body_mass_kg":70,"cadence_steps_per_min":110,"samples":11}'
     rec = ('{"patient_id":"p-slow","clinician_id":"c-slow","leg_length_cm":89,'
            '"body_mass_kg":70,"cadence_steps_per_min":110,"samples":5}')
