@@ -45,14 +45,25 @@ t_no_body_route() {
 
 # Graceful shutdown (issue 3): a request still arriving when SIGTERM comes is
 # read to the end and answered, then the daemon exits 0 with the database
-# closed. The upload trickles at 1000 bytes/s (~4 s); SIGTERM after ~1 s.
+# closed. The upload trickles at 1000 bytes/s (~4 s); SIGTERM once it is
+# in flight.
 t_sigterm_lets_inflight_finish() {
     start_daemon --max-upload-bytes 8192 || return 1
     curl -s -o "$T/inflight.body" -w '%{http_code}' --max-time 30 --limit-rate 1000 \
         -H 'Content-Type: text/csv' --data-binary @"$T/upload.csv" \
         "http://127.0.0.1:$PORT/v1/inverse-dynamics" >"$T/inflight.code" &
     CURL=$!
-    sleep 1
+    # SIGTERM once the daemon has the request (a fixed 1 s could come before
+    # a slow machine's curl had connected, and nothing was in flight): the
+    # in-flight gauge counts the /metrics request itself, so 2 means the
+    # upload too. 10 s at most; the upload itself takes ~4 s.
+    i=0
+    while [ $i -lt 100 ]; do
+        http GET /metrics && [ "$(sed -n 's/^gaitpredict_requests_in_flight //p' "$T/body")" -ge 2 ] 2>/dev/null && break
+        sleep 0.1
+        i=$((i + 1))
+    done
+    [ $i -lt 100 ] || { echo "the upload was never in flight"; kill "$CURL"; stop_daemon; return 1; }
     kill -TERM "$PID"
     wait "$CURL"
     code=$(cat "$T/inflight.code")
