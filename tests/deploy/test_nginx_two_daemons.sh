@@ -99,8 +99,20 @@ done
 if [ $bad -eq 0 ]; then gp_pass "$REQUESTS GET /v1/predictions through nginx all answer 200"
 else gp_fail "$REQUESTS GET /v1/predictions through nginx all answer 200" "$bad answered otherwise"; fi
 
-pred_a=$(( $(gp_metric "$PORT_A" gaitpredict_requests_total 'route="/v1/predictions"') - pred_a0 ))
-pred_b=$(( $(gp_metric "$PORT_B" gaitpredict_requests_total 'route="/v1/predictions"') - pred_b0 ))
+# A daemon counts a request (gaitpredict_requests_total, then its access
+# line) when libmicrohttpd reports it completed, after the answer went out:
+# the last answers can reach curl before they are counted. So wait until
+# the metrics add up to the batch and both logs have its lines (10 s at
+# most, it takes microseconds); a count that never gets there, or goes
+# past, still fails below.
+access_lines() { grep -c 'event=access method=GET path=/v1/predictions status=200' "$T/$1.log"; }
+for ((i = 0; i < 100; i++)); do
+    pred_a=$(( $(gp_metric "$PORT_A" gaitpredict_requests_total 'route="/v1/predictions"') - pred_a0 ))
+    pred_b=$(( $(gp_metric "$PORT_B" gaitpredict_requests_total 'route="/v1/predictions"') - pred_b0 ))
+    [ $((pred_a + pred_b)) -ge "$REQUESTS" ] &&
+        [ $(( $(access_lines a) + $(access_lines b) )) -ge "$REQUESTS" ] && break
+    sleep 0.1
+done
 echo "             daemon A (port $PORT_A) answered $pred_a, daemon B (port $PORT_B) answered $pred_b"
 gp_run "both daemons answered (each daemon's /metrics)"
 if [ "$pred_a" -ge 1 ] && [ "$pred_b" -ge 1 ] && [ $((pred_a + pred_b)) -eq "$REQUESTS" ]; then
@@ -114,8 +126,8 @@ fi
 # second is (one replica's row never serves the other). So 2 misses each
 # (1 for a replica that got one request).
 gp_run "both access logs show predictions, each replica with its own cache"
-la=$(grep -c 'event=access method=GET path=/v1/predictions status=200' "$T/a.log")
-lb=$(grep -c 'event=access method=GET path=/v1/predictions status=200' "$T/b.log")
+la=$(access_lines a)
+lb=$(access_lines b)
 ma=$(grep -c 'path=/v1/predictions status=200 .*cache=miss' "$T/a.log")
 mb=$(grep -c 'path=/v1/predictions status=200 .*cache=miss' "$T/b.log")
 wa=$((la < 2 ? la : 2)) wb=$((lb < 2 ? lb : 2))
