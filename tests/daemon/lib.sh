@@ -5,6 +5,7 @@
 #   start_daemon [ARGS...]    start on 127.0.0.1, a free port, $T/cache.sqlite
 #   stop_daemon               SIGTERM, wait (bounded), expect exit 0
 #   http METHOD PATH [CURL ARGS...]  sets $STATUS, body in $T/body, headers in $T/headers
+#   log_has PATTERN           the daemon's log has PATTERN (waits up to 10 s)
 #   finish                    print the summary, exit non-zero on failures
 
 set -u
@@ -137,6 +138,20 @@ header() {
 }
 
 body_has() { grep -q -- "$1" "$T/body"; }
+
+# log_has PATTERN: grep -q PATTERN in the daemon's log, waiting up to 10 s
+# for it. The access line (and the request counters) are written when
+# libmicrohttpd reports the request completed, after the answer went out,
+# so a client can read its answer before that line is there.
+log_has() {
+    i=0
+    while [ $i -lt 100 ]; do
+        grep -q -- "$1" "$LOG" && return 0
+        sleep 0.1
+        i=$((i + 1))
+    done
+    return 1
+}
 status_is() { [ "$STATUS" = "$1" ] || { echo "status $STATUS, expected $1"; head -c 300 "$T/body"; echo; return 1; }; }
 
 finish() {

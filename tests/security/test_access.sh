@@ -40,7 +40,7 @@ secret_of() {
 
 t_anonymous_loopback() {
     http GET "/v1/predictions?$Q" && status_is 200 &&
-        grep -q 'event=access method=GET path=/v1/predictions status=200 .* key=anonymous' "$LOG" &&
+        log_has 'event=access method=GET path=/v1/predictions status=200 .* key=anonymous' &&
         grep -q 'event=security tls=off api_keys=0 anonymous=loopback' "$LOG"
 }
 t_records_store_named() {
