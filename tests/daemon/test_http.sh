@@ -17,8 +17,6 @@ JSON='Content-Type: application/json'
 GAITPREDICT_CACHE_MIN_USES=1
 export GAITPREDICT_CACHE_MIN_USES
 
-rows() { sqlite3 "$DB" 'SELECT count(*) FROM cache'; }
-
 t_health() {
     http GET /v1/health && status_is 200 && body_has '"status":"ok"' && body_has '"database":"ok"'
 }
@@ -142,7 +140,11 @@ t_10000_headers() {
     http GET /v1/health && status_is 200
 }
 t_32_concurrent() {
-    before=$(rows)
+    # rows of these inputs (a key holds each input as %.17g, so
+    # body_mass_kg=64.5; is exact), not all rows: rows of earlier tests may
+    # still be in the write-behind queue and land while this runs
+    mine() { sqlite3 "$DB" "SELECT count(*) FROM cache WHERE instr(key, 'body_mass_kg=64.5;') > 0"; }
+    before=$(mine)
     body='{"leg_length_m":0.81,"body_mass_kg":64.5,"cadence_strides_per_s":0.95}'
     i=0
     pids=""
@@ -161,12 +163,12 @@ t_32_concurrent() {
     # still fails after the deadline; a second row (another key for the same
     # inputs) is caught when the writer stored it in the same batch or before.
     i=0
-    while [ $i -lt 200 ] && [ "$(rows)" -eq "$before" ]; do
+    while [ $i -lt 200 ] && [ "$(mine)" -eq 0 ]; do
         sleep 0.05
         i=$((i + 1))
     done
-    after=$(rows)
-    [ "$ok" -eq 32 ] && [ $((after - before)) -eq 1 ] || { echo "ok=$ok rows $before -> $after"; return 1; }
+    after=$(mine)
+    [ "$ok" -eq 32 ] && [ "$before" -eq 0 ] && [ "$after" -eq 1 ] || { echo "ok=$ok rows of these inputs $before -> $after"; return 1; }
 }
 t_access_log_has_no_bodies() {
     grep -q 'event=access method=POST path=/v1/predictions status=200 duration_ms=[0-9.]* cache=hit' "$LOG" &&
