@@ -17,8 +17,6 @@ JSON='Content-Type: application/json'
 GAITPREDICT_CACHE_MIN_USES=1
 export GAITPREDICT_CACHE_MIN_USES
 
-rows() { sqlite3 "$DB" 'SELECT count(*) FROM cache'; }
-
 t_health() {
     http GET /v1/health && status_is 200 && body_has '"status":"ok"' && body_has '"database":"ok"'
 }
@@ -112,6 +110,14 @@ t_422_missing_unknown_conflict() {
     http GET "/v1/predictions?$Q&variant=quantum" && status_is 422 && body_has '"field":"variant"'
 }
 t_metrics() {
+    # gaitpredict_cache_rows counts rows the write-behind thread has stored;
+    # nothing but time orders that before this read: wait for a row (10 s at
+    # most, it takes milliseconds; none by then still fails below)
+    i=0
+    while [ $i -lt 100 ] && ! { http GET /metrics && body_has '^gaitpredict_cache_rows [1-9]'; }; do
+        sleep 0.1
+        i=$((i + 1))
+    done
     http GET /metrics && status_is 200 || return 1
     body_has 'gaitpredict_requests_total{route="/v1/predictions",status="200"}' &&
         body_has 'gaitpredict_requests_total{route="/v1/predictions",status="422"}' &&
@@ -134,7 +140,11 @@ t_10000_headers() {
     http GET /v1/health && status_is 200
 }
 t_32_concurrent() {
-    before=$(rows)
+    # rows of these inputs (a key holds each input as %.17g, so
+    # body_mass_kg=64.5; is exact), not all rows: rows of earlier tests may
+    # still be in the write-behind queue and land while this runs
+    mine() { sqlite3 "$DB" "SELECT count(*) FROM cache WHERE instr(key, 'body_mass_kg=64.5;') > 0"; }
+    before=$(mine)
     body='{"leg_length_m":0.81,"body_mass_kg":64.5,"cadence_strides_per_s":0.95}'
     i=0
     pids=""
@@ -147,8 +157,18 @@ t_32_concurrent() {
     for p in $pids; do wait "$p"; done # not a bare wait: the daemon is a child too
     ok=$(cat "$T"/c.* | grep -c '^200$')
     rm -f "$T"/c.*
-    after=$(rows)
-    [ "$ok" -eq 32 ] && [ $((after - before)) -eq 1 ] || { echo "ok=$ok rows $before -> $after"; return 1; }
+    # the row is stored by the write-behind thread, after the answers may
+    # have gone out (each put is only queued before its answer): wait for it,
+    # 10 s at most (the write takes milliseconds), then count. A missing row
+    # still fails after the deadline; a second row (another key for the same
+    # inputs) is caught when the writer stored it in the same batch or before.
+    i=0
+    while [ $i -lt 200 ] && [ "$(mine)" -eq 0 ]; do
+        sleep 0.05
+        i=$((i + 1))
+    done
+    after=$(mine)
+    [ "$ok" -eq 32 ] && [ "$before" -eq 0 ] && [ "$after" -eq 1 ] || { echo "ok=$ok rows of these inputs $before -> $after"; return 1; }
 }
 t_access_log_has_no_bodies() {
     grep -q 'event=access method=POST path=/v1/predictions status=200 duration_ms=[0-9.]* cache=hit' "$LOG" &&
@@ -162,17 +182,33 @@ t_restart_hits() {
 }
 t_locked_db_still_serves() {
     # Another process holds the write lock: the put fails after the busy
-    # timeout, the prediction is served, the failure counted.
-    ( printf "BEGIN IMMEDIATE;\nINSERT INTO cache (key, model_version, body, created_ms, last_used_ms) VALUES ('lock','x',x'00',0,0);\n"; sleep 3; printf 'ROLLBACK;\n' ) |
-        sqlite3 "$DB" &
+    # timeout (2 s), the prediction is served, the failure counted. The
+    # lock is held from when the sqlite3 shell has it (it touches $T/locked)
+    # until the daemon has logged the failed put (30 s at most), not for
+    # fixed times: 0.5 s to take it and 3 s in all left the 2 s put 0.5 s
+    # of margin on a loaded machine.
+    rm -f "$T/locked" "$T/release"
+    (
+        printf '.bail on\n.timeout 10000\nBEGIN IMMEDIATE;\n'
+        printf "INSERT INTO cache (key, model_version, body, created_ms, last_used_ms) VALUES ('lock','x',x'00',0,0);\n"
+        printf '.system touch %s\n' "$T/locked"
+        i=0
+        while [ $i -lt 600 ] && [ ! -e "$T/release" ]; do sleep 0.05; i=$((i + 1)); done
+        printf 'ROLLBACK;\n'
+    ) | sqlite3 "$DB" &
     lockpid=$!
-    sleep 0.5
+    i=0
+    while [ $i -lt 200 ] && [ ! -e "$T/locked" ]; do sleep 0.05; i=$((i + 1)); done
+    [ -e "$T/locked" ] || { echo "sqlite3 did not take the lock in 10 s"; touch "$T/release"; wait $lockpid; return 1; }
     http GET '/v1/predictions?leg_length_m=0.77&body_mass_kg=55&cadence_strides_per_s=1.1'
     st=$STATUS
+    i=0
+    while [ $i -lt 600 ] && ! grep -q 'event=cache_error op=put' "$LOG"; do sleep 0.05; i=$((i + 1)); done
+    touch "$T/release"
     wait $lockpid
     [ "$st" = 200 ] || { echo "status $st under a locked cache"; return 1; }
-    http GET /metrics && body_has '^gaitpredict_cache_errors_total [1-9]' &&
-        grep -q 'event=cache_error op=put' "$LOG"
+    grep -q 'event=cache_error op=put' "$LOG" || { echo "no failed put logged within 30 s"; return 1; }
+    http GET /metrics && body_has '^gaitpredict_cache_errors_total [1-9]'
 }
 t_model_version_misses() {
     stop_daemon || return 1
