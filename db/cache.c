@@ -14,6 +14,17 @@
  * at which a put row is in neither place. One writer also means the pool's
  * connections never contend for SQLite's write lock (which the busy
  * handler resolves by sleeping: 1, 2, 5 ... ms).
+ *
+ * The keys of the file (keys_*): a Bloom filter of every key stored since
+ * open and of those the file held at open, so that a get of a key never
+ * stored (a clinic's one-off inputs: nearly every request) answers "miss"
+ * without a read transaction, whose WAL read lock costs two fcntl calls and
+ * the statement ~4 us of a ~65 us miss (docs/performance.md). A key is set
+ * before its row is queued or written, so a get never misses a row this
+ * process stored; deleted rows keep their bits (a false positive is only a
+ * lookup). Rows another process adds while this one is open are not seen
+ * until it reopens the file: the file is one daemon's (docs/performance.md,
+ * "what stays per instance"), and such a row is only recomputed.
  */
 #include <errno.h>
 #include <pthread.h>
@@ -130,6 +141,12 @@ struct gp_db {
     atomic_llong bytes;  /**< stored body bytes (cache_size), as last read or added */
     /** 1 while the writer's last batch failed for want of space (health). */
     atomic_int write_full;
+
+    /* the keys' filter (the file's comment); keys_words a power of two */
+    _Atomic uint64_t *keys;
+    void *keys_mem; /**< the same memory, for free() */
+    size_t keys_words;
+    atomic_ullong lookups_skipped; /**< gets answered "miss" by the filter */
 
     /* write-behind; all under qlock */
     size_t q_limit; /**< 0: no writer, puts write themselves */
@@ -289,6 +306,8 @@ static int conn_open(conn *c, const gp_db_config *cfg, int first, char *errbuf, 
 
 static void *writer_main(void *arg);
 
+static void keys_build(gp_db *db, conn *c, long long rows);
+
 gp_db_status gp_db_open(const gp_db_config *cfg, gp_db **out, char *errbuf, size_t errlen)
 {
     if (cfg == NULL || cfg->path == NULL || out == NULL || cfg->connections == 0) {
@@ -325,6 +344,7 @@ gp_db_status gp_db_open(const gp_db_config *cfg, gp_db **out, char *errbuf, size
         rows = sqlite3_column_int64(c->st[S_COUNT], 0);
     sqlite3_reset(c->st[S_COUNT]);
     atomic_store(&db->rows, rows);
+    keys_build(db, c, rows);
     long long bytes = 0;
     if (sqlite3_step(c->st[S_BYTES]) == SQLITE_ROW)
         bytes = sqlite3_column_int64(c->st[S_BYTES], 0);
@@ -369,6 +389,7 @@ void gp_db_close(gp_db *db)
     pthread_cond_destroy(&db->qwork);
     pthread_mutex_destroy(&db->qlock);
     gp_db_pool_destroy(&db->pool);
+    free(db->keys_mem);
     free(db->conns);
     free(db);
 }
@@ -399,6 +420,87 @@ static uint64_t key_hash(const char *s)
 {
     uint64_t h = fnv1a(FNV1A_BASIS, s, strlen(s));
     return h ^ (h >> 31);
+}
+
+/* ---- the keys' filter ----------------------------------------------------
+ *
+ * A blocked Bloom filter: each key sets 4 bits of one 64-bit word, the word
+ * and the bits from a mix of its key_hash (splitmix64's finaliser, so the
+ * word index and the bit positions come from different bits of the hash).
+ * One word per expected row: with about one key per word a key not stored
+ * finds all 4 of its bits set with probability ~(4/64)^4 < 2e-5 (more rows
+ * than words only raise that rate: more lookups, never a wrong answer). */
+
+/** Words for a filter of about `rows` keys: a power of two, 2^14..2^26
+ *  (128 KiB .. 512 MiB; the daemon's default 100,000 rows: 1 MiB). */
+static size_t keys_words_for(long long rows)
+{
+    size_t w = (size_t)1 << 14;
+    while ((long long)w < rows && w < ((size_t)1 << 26))
+        w <<= 1;
+    return w;
+}
+
+static uint64_t keys_mix(uint64_t h)
+{
+    h = (h ^ (h >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    h = (h ^ (h >> 27)) * 0x94d049bb133111ebULL;
+    return h ^ (h >> 31);
+}
+
+/** The word of hash h and its 4 bits (bit places from the top 24 bits). */
+static uint64_t keys_probe(const gp_db *db, uint64_t h, size_t *word)
+{
+    const uint64_t m = keys_mix(h);
+    *word = (size_t)m & (db->keys_words - 1);
+    return 1ULL << (m >> 58) | 1ULL << (m >> 52 & 63) | 1ULL << (m >> 46 & 63) |
+           1ULL << (m >> 40 & 63);
+}
+
+static void keys_add(gp_db *db, uint64_t h)
+{
+    if (db->keys == NULL)
+        return;
+    size_t w;
+    const uint64_t bits = keys_probe(db, h, &w);
+    atomic_fetch_or_explicit(&db->keys[w], bits, memory_order_relaxed);
+}
+
+/** 0 if the key of hash h was never added (so the file does not hold it,
+ *  unless another process wrote it since open); 1 if it may have been. */
+static int keys_may_hold(const gp_db *db, uint64_t h)
+{
+    if (db->keys == NULL)
+        return 1;
+    size_t w;
+    const uint64_t bits = keys_probe(db, h, &w);
+    return (atomic_load_explicit(&db->keys[w], memory_order_relaxed) & bits) == bits;
+}
+
+/** The filter for the file's rows at open (rows of them): every key read
+ *  (the primary key's index, so no body is read). Without memory, or if
+ *  the read fails, there is no filter: every get asks SQLite, as before. */
+static void keys_build(gp_db *db, conn *c, long long rows)
+{
+    const long long want = db->max_rows > 0 ? db->max_rows : 2 * rows;
+    db->keys_words = keys_words_for(want > rows ? want : rows);
+    db->keys_mem = calloc(db->keys_words, sizeof *db->keys);
+    if (db->keys_mem == NULL)
+        return;
+    db->keys = db->keys_mem;
+    sqlite3_stmt *st = NULL;
+    int rc = sqlite3_prepare_v2(c->db, "SELECT key FROM cache", -1, &st, NULL);
+    while (rc == SQLITE_OK && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        const unsigned char *k = sqlite3_column_text(st, 0);
+        keys_add(db, key_hash(k != NULL ? (const char *)k : ""));
+        rc = SQLITE_OK;
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE) {
+        free(db->keys_mem);
+        db->keys_mem = NULL;
+        db->keys = NULL;
+    }
 }
 
 /** Eight bytes as a little-endian word, whatever the host's byte order (a
@@ -462,11 +564,11 @@ static pending *pending_find(gp_db *db, uint64_t h, const char *key)
     return NULL;
 }
 
-/** A get answered from the queue: *found says whether the key was queued. */
-static gp_db_status pending_get(gp_db *db, const char *key, char **body, size_t *len,
-                                int *found, char *errbuf, size_t errlen)
+/** A get answered from the queue (h the key's key_hash): *found says
+ *  whether the key was queued. */
+static gp_db_status pending_get(gp_db *db, uint64_t h, const char *key, char **body,
+                                size_t *len, int *found, char *errbuf, size_t errlen)
 {
-    uint64_t h = key_hash(key);
     pthread_mutex_lock(&db->qlock);
     pending *p = pending_find(db, h, key);
     gp_db_status r = GP_DB_MISS;
@@ -508,6 +610,7 @@ static gp_db_status enqueue(gp_db *db, const char *key, const char *model_versio
     p->hash = key_hash(key);
     p->created_ms = now_ms();
     p->next = p->hnext = NULL;
+    keys_add(db, p->hash); /* before the row can be stored (the file's comment) */
 
     pthread_mutex_lock(&db->qlock);
     /* Full: wait for the writer (an empty queue takes any one row), or, in
@@ -690,11 +793,16 @@ gp_db_status gp_db_get(gp_db *db, const char *key, char **body, size_t *len, cha
         snprintf(errbuf, errlen, "gp_db_get: bad arguments");
         return GP_DB_ERROR;
     }
+    const uint64_t h = key_hash(key);
     if (db->q_limit > 0) {
         int found = 0;
-        gp_db_status r = pending_get(db, key, body, len, &found, errbuf, errlen);
+        gp_db_status r = pending_get(db, h, key, body, len, &found, errbuf, errlen);
         if (found)
             return r;
+    }
+    if (!keys_may_hold(db, h)) { /* never stored: no read transaction */
+        atomic_fetch_add_explicit(&db->lookups_skipped, 1, memory_order_relaxed);
+        return GP_DB_MISS;
     }
     conn *c = acquire(db);
     sqlite3_stmt *st = c->st[S_GET];
@@ -842,6 +950,7 @@ gp_db_status gp_db_put(gp_db *db, const char *key, const char *model_version,
         return GP_DB_OK; /* larger than the whole bound: not stored (only a cache) */
     if (db->q_limit > 0)
         return enqueue(db, key, model_version, body, len, errbuf, errlen);
+    keys_add(db, key_hash(key)); /* before the row is written (the file's comment) */
     conn *c = acquire(db);
     sqlite3_stmt *st = c->st[S_PUT];
     int rc = sqlite3_bind_text(st, 1, key, -1, SQLITE_STATIC);
@@ -878,6 +987,11 @@ gp_db_status gp_db_put(gp_db *db, const char *key, const char *model_version,
 unsigned long long gp_db_writes_skipped(gp_db *db)
 {
     return db != NULL ? atomic_load(&db->skipped) : 0ULL;
+}
+
+unsigned long long gp_db_lookups_skipped(gp_db *db)
+{
+    return db != NULL ? atomic_load(&db->lookups_skipped) : 0ULL;
 }
 
 long long gp_db_rows(gp_db *db)

@@ -98,6 +98,13 @@ void gp_db_close(gp_db *db);
  *  (drop_when_full); 0 for NULL. */
 unsigned long long gp_db_writes_skipped(gp_db *db);
 
+/** Gets answered "miss" without reading the file: the key was never stored
+ *  by this process nor held by the file when it was opened (a filter of the
+ *  keys, db/cache.c). Rows another process adds while this one has the file
+ *  open are therefore not found until it reopens it (only a cache: they are
+ *  recomputed). 0 for NULL. */
+unsigned long long gp_db_lookups_skipped(gp_db *db);
+
 /**
  * Look a key up. GP_DB_OK: *body is a malloc'd copy (NUL-terminated, the
  * caller frees it), *len its length, and the row counts as recently used.

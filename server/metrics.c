@@ -158,6 +158,10 @@ char *gp_metrics_render(const gp_server *s, size_t *len)
         "because their key had been asked for fewer than --cache-min-uses times.\n"
         "# TYPE gaitpredict_cache_writes_deferred_total counter\n"
         "gaitpredict_cache_writes_deferred_total %llu\n"
+        "# HELP gaitpredict_cache_lookups_skipped_total Cache misses answered without "
+        "reading the file: the key was never stored (a filter of the file's keys).\n"
+        "# TYPE gaitpredict_cache_lookups_skipped_total counter\n"
+        "gaitpredict_cache_lookups_skipped_total %llu\n"
         "# HELP gaitpredict_cache_rows Predictions stored in the cache.\n"
         "# TYPE gaitpredict_cache_rows gauge\n"
         "gaitpredict_cache_rows %lld\n"
@@ -166,7 +170,7 @@ char *gp_metrics_render(const gp_server *s, size_t *len)
         "gaitpredict_requests_in_flight %d\n",
         load(&m->cache_hits), load(&m->cache_misses), load(&m->cache_errors),
         load(&m->not_modified), gp_db_writes_skipped(s->db),
-        load(&m->cache_writes_deferred), gp_db_rows(s->db),
+        load(&m->cache_writes_deferred), gp_db_lookups_skipped(s->db), gp_db_rows(s->db),
         atomic_load(&s->inflight));
     gp_hot_stats hs;
     gp_hot_get_stats(s->hot, &hs);

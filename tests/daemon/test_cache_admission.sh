@@ -51,6 +51,10 @@ t_first_ask_not_stored() {
         x_cache_is miss || return 1
     wait_rows "body_mass_kg=62;" 1 || return 1
     [ "$(rows "body_mass_kg=61;")" = 0 ] || { echo "A's first ask was stored"; return 1; }
+    # none of the three read the file: no key was ever stored before B's
+    # second ask was answered (the cache's filter of its keys, gp_db.h)
+    [ "$(metric gaitpredict_cache_lookups_skipped_total)" = 3 ] ||
+        { echo "lookups skipped: $(metric gaitpredict_cache_lookups_skipped_total), expected 3"; return 1; }
 }
 # second ask: computed again (a miss), stored: one row
 t_second_ask_stored() {

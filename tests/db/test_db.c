@@ -16,6 +16,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <sqlite3.h>
+
 #include "gp_db.h"
 #include "fixture.h"
 
@@ -414,10 +416,133 @@ static void test_refuses_bad_files(void **state)
     }
 }
 
+/* ---- the keys' filter (db/cache.c): a get of a key never stored reads no file ---- */
+
+/** Run sql on the file from a connection of the test's own. */
+static void sqlite3_fixture_exec(const char *path, const char *sql)
+{
+    sqlite3 *d = NULL;
+    assert_int_equal(sqlite3_open(path, &d), SQLITE_OK);
+    assert_int_equal(sqlite3_busy_timeout(d, 5000), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(d, sql, NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(d);
+}
+
+static void test_keys_filter_skips_unknown_keys(void **state)
+{
+    fixture *f = *state;
+    gp_db *db = open_db(f->path, 2, 0);
+    assert_false(has(db, "never"));
+    assert_int_equal(gp_db_lookups_skipped(db), 1);
+    put(db, "a", "{\"a\":1}");
+    assert_true(has(db, "a")); /* set before the row was written: read from the file */
+    assert_int_equal(gp_db_lookups_skipped(db), 1);
+    assert_false(has(db, "b"));
+    assert_int_equal(gp_db_lookups_skipped(db), 2);
+    assert_int_equal(gp_db_lookups_skipped(NULL), 0);
+    gp_db_close(db);
+}
+
+static void test_keys_filter_holds_the_file_at_open(void **state)
+{
+    fixture *f = *state;
+    gp_db *db = open_db(f->path, 1, 0);
+    put(db, "stored-before", "1");
+    gp_db_close(db);
+    /* a row another connection wrote while no gp_db had the file open */
+    sqlite3_fixture_exec(f->path, "INSERT INTO cache (key, model_version, body, created_ms,"
+                                  " last_used_ms, body_sum2) VALUES ('foreign', 'x', x'30', 0,"
+                                  " 0, 0)");
+    db = open_db(f->path, 1, 0);
+    assert_true(has(db, "stored-before"));
+    /* its sum is wrong (0), so it is a miss, but it was read, not skipped */
+    assert_false(has(db, "foreign"));
+    assert_int_equal(gp_db_lookups_skipped(db), 0);
+    assert_false(has(db, "other"));
+    assert_int_equal(gp_db_lookups_skipped(db), 1);
+    gp_db_close(db);
+}
+
+static void test_keys_filter_write_behind(void **state)
+{
+    fixture *f = *state;
+    gp_db_config cfg = {.path = f->path, .connections = 1, .busy_timeout_ms = 5000,
+                        .write_queue_bytes = 1 << 20};
+    gp_db *db = NULL;
+    char err[256] = "";
+    assert_int_equal(gp_db_open(&cfg, &db, err, sizeof err), GP_DB_OK);
+    enum { N = 200 };
+    for (int i = 0; i < N; i++) {
+        char k[32];
+        snprintf(k, sizeof k, "wb%d", i);
+        put(db, k, "{}");
+        assert_true(has(db, k)); /* queued or stored: never skipped */
+    }
+    /* once the writer has stored them (out of the queue), read from the file */
+    for (int t = 0; t < 1000 && gp_db_rows(db) < N; t++)
+        nanosleep(&(struct timespec){0, 10000000}, NULL); /* 10 s at most */
+    assert_int_equal(gp_db_rows(db), N);
+    for (int i = 0; i < N; i++) {
+        char k[32];
+        snprintf(k, sizeof k, "wb%d", i);
+        assert_true(has(db, k));
+    }
+    assert_int_equal(gp_db_lookups_skipped(db), 0);
+    gp_db_close(db); /* stores the queue */
+    assert_int_equal(gp_db_open(&cfg, &db, err, sizeof err), GP_DB_OK);
+    for (int i = 0; i < N; i++) {
+        char k[32];
+        snprintf(k, sizeof k, "wb%d", i);
+        assert_true(has(db, k));
+    }
+    assert_int_equal(gp_db_lookups_skipped(db), 0);
+    gp_db_close(db);
+}
+
+/* The filter's quality: 20,000 stored keys in a filter sized for them (the
+ * row bound), 20,000 others asked for. With 4 bits of one word a key and
+ * about one key per word, an unknown key passes with probability ~2e-5
+ * (db/cache.c), so a pass rate above 0.5 % (100 of them) means the probes
+ * are broken (e.g. the same word or the same bits for every key); all
+ * stored keys must still be found. */
+static void test_keys_filter_false_positives_are_rare(void **state)
+{
+    fixture *f = *state;
+    enum { N = 20000 };
+    gp_db *db = open_db(f->path, 1, N);
+    char err[256];
+    for (int i = 0; i < N; i++) {
+        char k[48];
+        snprintf(k, sizeof k, "gaitpredict/1;leg_length_m=%d", i);
+        assert_int_equal(gp_db_put(db, k, "1.0.0", "b", 1, err, sizeof err), GP_DB_OK);
+    }
+    int found = 0;
+    for (int i = 0; i < N; i++) {
+        char k[48];
+        snprintf(k, sizeof k, "gaitpredict/1;leg_length_m=%d", i);
+        found += has(db, k);
+    }
+    assert_int_equal(found, N);
+    const unsigned long long before = gp_db_lookups_skipped(db);
+    for (int i = 0; i < N; i++) {
+        char k[48];
+        snprintf(k, sizeof k, "gaitpredict/1;body_mass_kg=%d", i);
+        assert_false(has(db, k));
+    }
+    const unsigned long long skipped = gp_db_lookups_skipped(db) - before;
+    assert_true(skipped >= N - 100);
+    gp_db_close(db);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_miss_then_hit, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_keys_filter_skips_unknown_keys, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_keys_filter_holds_the_file_at_open, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_keys_filter_write_behind, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_keys_filter_false_positives_are_rare, setup,
+                                        teardown),
         cmocka_unit_test_setup_teardown(test_survives_reopen, setup, teardown),
         cmocka_unit_test_setup_teardown(test_lru_eviction, setup, teardown),
         cmocka_unit_test_setup_teardown(test_concurrent, setup, teardown),
