@@ -66,6 +66,9 @@
  * back bit for bit is kept (subnormals, with fewer digits of their own,
  * from 1 digit up). Both run in the process's locale, so the test
  * is exact even where the radix is a comma; '.' is written afterwards.
+ * The common case, a number typed with at most 9 digits between 1e-4 and
+ * 1e9, is answered by gp_fmt_g at 9 digits and an exact read-back in one
+ * division, with the same bytes (the proof is at gp_fmt_shortest).
  */
 #include <float.h>
 #include <math.h>
@@ -193,8 +196,80 @@ static size_t slow_path(char *buf, double v, int digits)
     return copy_radix_dot(buf, tmp, n);
 }
 
+/**
+ * gp_fmt_shortest's fast path: the bytes the loop below writes, or 0 when
+ * it cannot tell (the loop then runs as before). For v = 0 and -0 those are
+ * "0" and "-0" ("%.15g" reads back bit for bit), which gp_fmt_g writes.
+ *
+ * Otherwise (v normal, as 1e-4 <= |v| < 1e9 is) let s be gp_fmt_g(v, 9),
+ * exactly "%.9g": D, v correctly rounded to 9 significant digits, in the
+ * fixed form ([-]ddd[.ddd], [-]0.000ddd) unless its decimal exponent X is
+ * below -4 or at least 9. The path takes s only if it is in the fixed form
+ * and D reads back as v; then "%.15g" of v is s, byte for byte, and as
+ * strtod reads it back the loop stops there and writes s:
+ * - v normal, so the loop starts at 15 digits.
+ * - D reads back as v: v is the double nearest D, so |v - D| is at most
+ *   half the gap to v's neighbour on D's side, 2^(E-53) for 2^E <= |v| <
+ *   2^(E+1), hence |v - D| <= 2^-53 |v|.
+ * - With 10^e <= |v| < 10^(e+1), "%.15g" rounds v to the nearest multiple
+ *   of 10^(e-14) (10^(e+1) included, if it carries). D is one (a multiple
+ *   of 10^(e-8), 10^(e+1) when it carried), and |v - D| <= 2^-53 |v| <
+ *   2^-53 10^(e+1) < 1.12 10^(e-15), less than half that quantum, 5
+ *   10^(e-15): D is the 15-digit value too, with no tie to break.
+ * - Both print D, so X is the same; s fixed means -4 <= X <= 8, so "%.15g"
+ *   (fixed for -4 <= X < 15) is fixed too, and the fixed forms of one value
+ *   with trailing zeros (and a bare '.') removed are the same text, sign
+ *   first. The magnitude test is only a filter: near 1e9 D can carry to
+ *   10^9 ("1e+09"), which is not the fixed form, and is refused as such.
+ * - Radix: gp_fmt_g writes '.' whatever the locale, which is the byte
+ *   copy_radix_dot turns the locale's radix into.
+ * The read-back is exact without strtod: s fixed is m / 10^f with m its
+ *   digits as an integer (m < 10^9 < 2^53) and f < 23 digits after the
+ *   point, both exact doubles, so the IEEE division m / 10^f is the double
+ *   nearest that value (ties to even), which is what strtod returns, under
+ *   the same rounding mode. That needs FLT_EVAL_METHOD == 0 (no wider
+ *   intermediate rounded twice); elsewhere the path is left out.
+ */
+static size_t shortest_fast(char *buf, double v)
+{
+#if defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD == 0
+    const double a = fabs(v);
+    if (!(v == 0.0 || (a >= 1e-4 && a < 1e9)))
+        return 0;
+    char tmp[GP_FMT_G_MAX];
+    const size_t n = gp_fmt_g(tmp, v, 9);
+    if (v != 0.0) {
+        uint64_t m = 0;
+        int f = 0, point = 0;
+        for (const char *p = tmp + (tmp[0] == '-'); *p != '\0'; p++) {
+            if (*p == '.' && !point) {
+                point = 1;
+            } else if (*p >= '0' && *p <= '9') {
+                m = m * 10 + (uint64_t)(*p - '0');
+                f += point;
+            } else {
+                return 0; /* "e": not the fixed form */
+            }
+        }
+        /* m < 10^9 and f <= 12 in the fixed form of 9 digits; checked,
+         * as the exactness rests on them */
+        if (m >> 53 != 0 || f > 22 || (double)m / P10[f - P10_MIN] != a)
+            return 0;
+    }
+    memcpy(buf, tmp, n + 1); /* buf after the NUL untouched, as before */
+    return n;
+#else
+    (void)buf;
+    (void)v;
+    return 0;
+#endif
+}
+
 size_t gp_fmt_shortest(char *buf, double v)
 {
+    const size_t fast = shortest_fast(buf, v);
+    if (fast != 0)
+        return fast;
     if (!isfinite(v)) {
         buf[0] = '\0';
         return 0;

@@ -659,6 +659,204 @@ static void test_speed(void **state)
     free(v);
 }
 
+/* ---- gp_fmt_shortest against the loop it replaced ------------------------
+ *
+ * The reference is gp_fmt_shortest as it was before its fast path: "%.15g",
+ * "%.16g", "%.17g" (subnormals from 1 digit), the first that strtod reads
+ * back bit for bit, written out in the C locale (these tests run in it, so
+ * snprintf's radix is already '.'). Both write into buffers filled with the
+ * same junk first, and all GP_FMT_G_MAX bytes are compared, the ones after
+ * the NUL included, and the lengths. */
+
+static size_t shortest_reference(char *buf, double v)
+{
+    if (!isfinite(v)) {
+        buf[0] = '\0';
+        return 0;
+    }
+    char tmp[64];
+    int n = 0;
+    for (int digits = fabs(v) < DBL_MIN ? 1 : 15; digits <= 17; digits++) {
+        n = snprintf(tmp, sizeof tmp, "%.*g", digits, v);
+        if (digits == 17)
+            break;
+        char *end = NULL;
+        const double back = strtod(tmp, &end);
+        if (end == tmp + n && memcmp(&back, &v, sizeof v) == 0)
+            break;
+    }
+    memcpy(buf, tmp, (size_t)n + 1);
+    return (size_t)n;
+}
+
+static unsigned long ref_compared, ref_bad;
+
+/** v and -v: gp_fmt_shortest's bytes and length equal the reference's. */
+static void check_against_reference(double v)
+{
+    for (int s = 0; s < 2; s++, v = -v) {
+        char want[GP_FMT_G_MAX], got[GP_FMT_G_MAX];
+        memset(want, 'X', sizeof want);
+        memset(got, 'X', sizeof got);
+        const size_t nw = shortest_reference(want, v), ng = gp_fmt_shortest(got, v);
+        ref_compared++;
+        if (nw != ng || memcmp(want, got, sizeof want) != 0) {
+            if (ref_bad++ < 20)
+                fprintf(stderr, "shortest vs reference: %a (%.17g): want '%s' (%zu) got '%s' (%zu)\n",
+                        v, v, want, nw, got, ng);
+        }
+    }
+}
+
+/** A decimal as a person types it: nd significant digits (the first not 0)
+ *  and decimal exponent x, read by strtod. */
+static double typed_decimal(int nd, int x)
+{
+    uint64_t lo = 1;
+    for (int i = 1; i < nd; i++)
+        lo *= 10;
+    const uint64_t m = lo + rnd() % (9 * lo);
+    char t[64];
+    snprintf(t, sizeof t, "%llue%d", (unsigned long long)m, x - (nd - 1));
+    return strtod(t, NULL);
+}
+
+/** v and its neighbours, `steps` doubles each way. */
+static void check_reference_around(double v, int steps)
+{
+    check_against_reference(v);
+    double up = v, down = v;
+    for (int i = 0; i < steps; i++) {
+        up = nextafter(up, INFINITY);
+        down = nextafter(down, -INFINITY);
+        check_against_reference(up);
+        check_against_reference(down);
+    }
+}
+
+static void test_shortest_vs_reference(void **state)
+{
+    (void)state;
+    ref_compared = ref_bad = 0;
+    /* the people-typed decimals the brief names, and the zeros */
+    static const double typed[] = {0.89, 72.5, 110.0, 1.2345e-5, 0.0, 1.75, 0.45359237, 2.54};
+    for (size_t i = 0; i < sizeof typed / sizeof typed[0]; i++)
+        check_against_reference(typed[i]);
+    /* decimals as people type them: 1..9 significant digits at every
+     * decimal exponent -6..16, and their neighbours */
+    for (int x = -6; x <= 16; x++)
+        for (int nd = 1; nd <= 9; nd++)
+            for (int i = 0; i < 600; i++) {
+                const double v = typed_decimal(nd, x);
+                check_against_reference(v);
+                if (i < 20)
+                    check_reference_around(v, 2);
+            }
+    /* random bit patterns (every finite double, subnormals included) */
+    for (int i = 0; i < 60000; i++) {
+        uint64_t bits = rnd();
+        double v;
+        memcpy(&v, &bits, sizeof v);
+        if (isfinite(v))
+            check_against_reference(v);
+    }
+    /* uniform in the inputs' ranges: leg length 0.5..2.5 m, mass 20..300 kg,
+     * cadence 0.1..3 strides/s, and any double from 1e-4 to 1e9 by decade */
+    for (int i = 0; i < 20000; i++) {
+        check_against_reference(0.5 + 2.0 * rnd_unit());
+        check_against_reference(20.0 + 280.0 * rnd_unit());
+        check_against_reference(0.1 + 2.9 * rnd_unit());
+        check_against_reference(pow(10.0, -5.0 + 15.0 * rnd_unit()));
+    }
+    /* powers of ten 1e-30..1e30 and their neighbours; the edges of the two
+     * forms: values that round up to the next power at 9, 15, 16 digits
+     * (9.99999999..e(x-1)), next to 1e-5, 1e-4, 1e8, 1e9, 1e14, 1e15, 1e16 */
+    for (int x = -30; x <= 30; x++) {
+        char t[32];
+        snprintf(t, sizeof t, "1e%d", x);
+        const double p = strtod(t, NULL);
+        check_reference_around(p, 40);
+        for (int k = 1; k <= 17; k++) {
+            snprintf(t, sizeof t, "%.*fe%d", k, 10.0 - 5.0 * pow(10.0, -k), x - 1);
+            check_reference_around(strtod(t, NULL), 4);
+            check_reference_around(p * (1.0 - pow(10.0, -k)), 4);
+        }
+    }
+    /* subnormals, the smallest and largest doubles */
+    for (int i = 0; i < 20000; i++) {
+        uint64_t bits = rnd() >> (12 + rnd() % 52);
+        double v;
+        memcpy(&v, &bits, sizeof v);
+        check_against_reference(v);
+    }
+    check_reference_around(DBL_MIN, 40);
+    check_reference_around(DBL_TRUE_MIN, 40);
+    check_reference_around(DBL_MAX, 40);
+    check_against_reference(-0.0);
+    fprintf(stderr, "(gp_fmt_shortest: %lu values compared with the reference)\n", ref_compared);
+    assert_true(ref_compared >= 300000);
+    assert_int_equal(ref_bad, 0);
+    /* non-finite: both write "" */
+    char buf[GP_FMT_G_MAX] = "junk";
+    assert_int_equal(gp_fmt_shortest(buf, NAN), 0);
+    assert_string_equal(buf, "");
+}
+
+/* Typed decimals of 1..9 significant digits with a decimal exponent from -4
+ * to 8, either sign, and zeros are gp_fmt_shortest's fast path: no snprintf
+ * call (this file counts them) for any of them. */
+static void test_shortest_fast_path(void **state)
+{
+    (void)state;
+    unsigned long slow = 0;
+    for (int x = -4; x <= 8; x++)
+        for (int nd = 1; nd <= 9; nd++)
+            for (int i = 0; i < 300; i++) {
+                const double v = (i & 1 ? -1.0 : 1.0) * typed_decimal(nd, x);
+                char buf[GP_FMT_G_MAX];
+                const unsigned long before = snprintf_calls;
+                gp_fmt_shortest(buf, v);
+                if (snprintf_calls != before && slow++ < 10)
+                    fprintf(stderr, "shortest(%.17g) took the snprintf loop\n", v);
+            }
+    char buf[GP_FMT_G_MAX];
+    const unsigned long before = snprintf_calls;
+    gp_fmt_shortest(buf, 0.0);
+    gp_fmt_shortest(buf, -0.0);
+    slow += snprintf_calls - before;
+    assert_int_equal(slow, 0);
+}
+
+/** Speed of gp_fmt_shortest against the reference (the loop it replaced)
+ *  on typed decimals, 1..9 digits at exponents -4..8: a figure, not a test. */
+static void test_shortest_speed(void **state)
+{
+    (void)state;
+    enum { N = 20000 };
+    double *v = malloc(N * sizeof *v);
+    assert_non_null(v);
+    for (int i = 0; i < N; i++)
+        v[i] = typed_decimal(1 + (int)(rnd() % 9), (int)(rnd() % 13) - 4);
+    char buf[GP_FMT_G_MAX];
+    size_t sink = 0;
+    double best_ref = 1e9, best_new = 1e9;
+    for (int pass = 0; pass < 3; pass++) { /* best of 3: the machine is shared */
+        const double t0 = now_s();
+        for (int i = 0; i < N; i++)
+            sink += shortest_reference(buf, v[i]);
+        const double t1 = now_s();
+        for (int i = 0; i < N; i++)
+            sink += gp_fmt_shortest(buf, v[i]);
+        const double t2 = now_s();
+        best_ref = (t1 - t0) / N * 1e9 < best_ref ? (t1 - t0) / N * 1e9 : best_ref;
+        best_new = (t2 - t1) / N * 1e9 < best_new ? (t2 - t1) / N * 1e9 : best_new;
+    }
+    fprintf(stderr, "(speed, shortest on typed decimals, ns per number: the old loop %.1f, "
+                    "gp_fmt_shortest %.1f) (%zu)\n",
+            best_ref, best_new, sink);
+    free(v);
+}
+
 /* ---- gp_fmt_g_list ------------------------------------------------------ */
 
 /** A value for the list tests: half from the response's ranges, the rest
@@ -936,6 +1134,8 @@ int main(void)
         cmocka_unit_test(test_non_finite),  cmocka_unit_test(test_locale_independent),
         cmocka_unit_test(test_speed),       cmocka_unit_test(test_shortest_edges),
         cmocka_unit_test(test_shortest_round_trip),
+        cmocka_unit_test(test_shortest_vs_reference), cmocka_unit_test(test_shortest_fast_path),
+        cmocka_unit_test(test_shortest_speed),
         cmocka_unit_test(test_list),        cmocka_unit_test(test_list_non_finite),
         cmocka_unit_test(test_list_path_scalar), cmocka_unit_test(test_list_path_avx2),
         cmocka_unit_test(test_list_path_avx512),
