@@ -24,7 +24,13 @@
  *        that round-trip (found by brute force from 1 digit up), on edge
  *        cases, random bit patterns
  *        (subnormals included), decimals as people type them, and the
- *        inputs' own ranges; '.' whatever the locale.
+ *        inputs' own ranges; '.' whatever the locale. Its every byte equals
+ *        the snprintf/strtod loop it had before its fast path (a reference
+ *        here) on over 600,000 values: typed decimals of 1..9 digits at
+ *        exponents -6..16, random bits, the inputs' ranges, powers of ten
+ *        and the form switches with their neighbours, subnormals, the
+ *        extremes, both signs; typed decimals at exponents -4..8 and zeros
+ *        never reach snprintf. Prints its speed against that loop.
  */
 #define _DEFAULT_SOURCE /* MAP_ANONYMOUS, for the guard page behind a list's buffer */
 #include <setjmp.h>
