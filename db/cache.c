@@ -144,7 +144,6 @@ struct gp_db {
 
     /* the keys' filter (the file's comment); keys_words a power of two */
     _Atomic uint64_t *keys;
-    void *keys_mem; /**< the same memory, for free() */
     size_t keys_words;
     atomic_ullong lookups_skipped; /**< gets answered "miss" by the filter */
 
@@ -389,7 +388,7 @@ void gp_db_close(gp_db *db)
     pthread_cond_destroy(&db->qwork);
     pthread_mutex_destroy(&db->qlock);
     gp_db_pool_destroy(&db->pool);
-    free(db->keys_mem);
+    free(db->keys);
     free(db->conns);
     free(db);
 }
@@ -484,10 +483,9 @@ static void keys_build(gp_db *db, conn *c, long long rows)
 {
     const long long want = db->max_rows > 0 ? db->max_rows : 2 * rows;
     db->keys_words = keys_words_for(want > rows ? want : rows);
-    db->keys_mem = calloc(db->keys_words, sizeof *db->keys);
-    if (db->keys_mem == NULL)
+    db->keys = calloc(db->keys_words, sizeof *db->keys);
+    if (db->keys == NULL)
         return;
-    db->keys = db->keys_mem;
     sqlite3_stmt *st = NULL;
     int rc = sqlite3_prepare_v2(c->db, "SELECT key FROM cache", -1, &st, NULL);
     while (rc == SQLITE_OK && (rc = sqlite3_step(st)) == SQLITE_ROW) {
@@ -497,8 +495,7 @@ static void keys_build(gp_db *db, conn *c, long long rows)
     }
     sqlite3_finalize(st);
     if (rc != SQLITE_DONE) {
-        free(db->keys_mem);
-        db->keys_mem = NULL;
+        free(db->keys);
         db->keys = NULL;
     }
 }

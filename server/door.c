@@ -7,6 +7,7 @@
 #include <stdatomic.h>
 #include <stdlib.h>
 
+#include "gp_api.h"
 #include "gp_door.h"
 
 #define COUNT_MASK ((uint64_t)GP_DOOR_COUNT_MAX)
@@ -46,11 +47,7 @@ void gp_door_free(gp_door *d)
 
 uint64_t gp_door_hash(const char *key)
 {
-    uint64_t h = 0xcbf29ce484222325ULL; /* FNV-1a 64 */
-    for (const unsigned char *p = (const unsigned char *)key; *p != '\0'; p++) {
-        h ^= *p;
-        h *= 0x100000001b3ULL;
-    }
+    uint64_t h = gp_api_hash(key); /* FNV-1a 64, the ETag's hash */
     /* FNV-1a's upper bits mix poorly for keys that differ only near their
      * end (the cache keys do): a 64-bit finaliser (MurmurHash3's fmix64) */
     h ^= h >> 33;

@@ -47,8 +47,8 @@ gp_door *gp_door_new(unsigned slots_log2);
 /** Free it. NULL is a no-op. */
 void gp_door_free(gp_door *d);
 
-/** The 64-bit hash of a key string the table uses (FNV-1a, then a
- *  64-bit finaliser so that every bit depends on every byte). */
+/** The 64-bit hash of a key string the table uses (gp_api_hash's FNV-1a,
+ *  then a 64-bit finaliser so that every bit depends on every byte). */
 uint64_t gp_door_hash(const char *key);
 
 /**

@@ -57,9 +57,10 @@ $(BUILD)/tests/server/test_client_addr: $(BUILD)/tests/server/test_client_addr.o
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $^ -o $@ -lmicrohttpd -lcmocka
 # the cache's doorkeeper (server/gp_door.h)
-$(BUILD)/tests/server/test_door: $(BUILD)/tests/server/test_door.o $(BUILD)/server/door.o
+$(BUILD)/tests/server/test_door: $(BUILD)/tests/server/test_door.o $(BUILD)/server/door.o \
+    $(API_LIB) $(BUILD)/lib/libgplab.a $(CORE_LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $^ -o $@ -lpthread -lcmocka
+	$(CC) $(LDFLAGS) $^ -o $@ -lpthread -lcmocka $(LDLIBS_API)
 $(BUILD)/tests/server/%.o: ALL_CFLAGS += -Iserver
 .PHONY: server-unit-test
 server-unit-test: $(SERVER_UNIT_BIN)
